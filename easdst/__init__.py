@@ -1,0 +1,3 @@
+"""easdst: energy-aware scheduling of light-harvesting robot swarms."""
+
+__version__ = "0.1.0"
