@@ -44,7 +44,9 @@ _register_all()
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the app, turning user errors into one line and exit status 2."""
     try:
-        app(args=argv, standalone_mode=False)
+        rc = app(args=argv, standalone_mode=False)
+        if isinstance(rc, int) and rc:
+            sys.exit(rc)
     except EasdstError as exc:
         typer.echo(f"error: {exc.one_line()}", err=True)
         sys.exit(2)

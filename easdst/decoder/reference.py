@@ -1,0 +1,287 @@
+"""The reference decoder: a particle to a schedule, in plain Python, as Algorithm 2 reads.
+
+SPEC section 5, Eq 5-13 of the source. A particle gives the robot of each task (Fig 4); with
+random keys (``priority``) the tasks are taken by increasing key (``sequence=free``), else in
+global order. For task o on robot r, standing at node p with energy e at time t:
+
+1. **Direct** (Eq 5-6): if ``e - net_leg[p, pick] - net_task[o] >= reserve[o] * safety_factor``
+   drive to the pick node and execute.
+2. **Charge first** (Eq 7-9): otherwise, among the chargers reachable with energy >= 0 after
+   which the task is feasible from a full battery, take the one minimising drive-there + wait +
+   charge + drive-to-pick (ties: lowest charger index); charge to E_max, taking
+   ``ceil((e_max - e_arrival) / rate)`` ds.
+3. **Charger slots** are booked in the order the decoder meets them: each charger has
+   ``capacity[c]`` slots, each free from the end of its last booking; a robot takes the slot
+   that frees earliest (ties: lowest slot) and waits until then (a ``wait`` event; sleeping
+   robots drain and harvest nothing).
+
+The particle is infeasible when no charger is reachable, when the task is infeasible even from
+a full battery (decoding stops there), when an order misses its deadline, or when orders
+complete out of sequence (Eq 15, 17). :mod:`easdst.decoder.common` gives the graded penalty.
+
+The energy-unaware decoder (``energy_aware=False``) never charges and ignores energy for
+feasibility; its events still carry the (possibly negative) battery bookkeeping.
+
+:class:`Decoder` exposes the step (:meth:`Decoder.plan`, :meth:`Decoder.commit`) so that greedy
+dispatch can try a task on every robot; :func:`decode` is the whole particle.
+:mod:`easdst.decoder.batch` is the same algorithm compiled with Numba for whole populations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from easdst.compiled import CompiledInstance
+from easdst.decoder import common
+from easdst.result import Event, RobotSchedule, Schedule
+
+
+@dataclass
+class Decoded:
+    """A decoded particle.
+
+    Parameters
+    ----------
+    feasible
+        True when every task was placed and every deadline and the order sequence hold.
+    makespan
+        Latest task end in ds (Eq 14) of the (possibly partial) schedule.
+    penalty
+        ``makespan`` when feasible, otherwise the graded penalty of :mod:`.common`.
+    reason
+        Why the particle is infeasible (None when feasible).
+    schedule
+        The events of every robot (partial when decoding stopped).
+    lateness
+        Total time by which orders miss their deadlines (ds, Eq 15).
+    undecoded
+        Tasks not placed because decoding stopped at an energy failure.
+    """
+
+    feasible: bool
+    makespan: int
+    penalty: float
+    reason: str | None
+    schedule: Schedule
+    lateness: int = 0
+    undecoded: int = 0
+
+
+@dataclass
+class RobotState:
+    """Where a robot stands, when, with how much energy, and what it did so far."""
+
+    node: int
+    time: int
+    energy: int
+    events: list[Event] = field(default_factory=list)
+
+
+@dataclass
+class Plan:
+    """The events that would place one task on one robot, and the slot booking they need."""
+
+    events: list[Event]
+    booking: tuple[int, int] | None = None  # (charger, slot)
+
+    @property
+    def end(self) -> int:
+        return self.events[-1].end
+
+    @property
+    def energy(self) -> int:
+        return self.events[-1].energy_after
+
+    @property
+    def node(self) -> int:
+        return int(self.events[-1].to_node)  # type: ignore[arg-type]
+
+
+class Decoder:
+    """Step-wise decoder state: robots and charger slots (SPEC section 5).
+
+    Parameters
+    ----------
+    compiled
+        The instance.
+    energy_aware
+        False: the EU decoder (never charges).
+    safety_factor
+        Multiplies ``reserve[o]`` in the direct-execution test (the source's code uses 1.15).
+    """
+
+    def __init__(
+        self, compiled: CompiledInstance, energy_aware: bool = True, safety_factor: float = 1.0
+    ) -> None:
+        self.ci = compiled
+        self.energy_aware = energy_aware
+        self.safety_factor = float(safety_factor)
+        self.robots = [
+            RobotState(int(compiled.start_node[r]), 0, int(compiled.e0[r]))
+            for r in range(compiled.n_robots)
+        ]
+        self.free_at = [[0] * int(k) for k in compiled.capacity]
+        self.net_leg = compiled.leg_net()
+        self.net_task = compiled.task_net()
+
+    # ------------------------------------------------------------------ rules
+    def _covers_reserve(self, energy_after_task: int, o: int) -> bool:
+        """Eq 6 / Eq 16: the battery after task o covers its (scaled) reserve."""
+        return float(energy_after_task) >= float(self.ci.reserve[o]) * self.safety_factor
+
+    def _energy_after(self, energy: int, node: int, o: int) -> int:
+        pick = int(self.ci.pick_node[o])
+        return energy - int(self.net_leg[node, pick]) - int(self.net_task[o])
+
+    def plan(self, r: int, o: int) -> Plan | str:
+        """The events that place task o on robot r now, or the reason it cannot be placed."""
+        state = self.robots[r]
+        if not self.energy_aware or self._covers_reserve(
+            self._energy_after(state.energy, state.node, o), o
+        ):
+            return Plan(self._drive_and_execute(state.node, state.time, state.energy, o))
+        return self._plan_with_charge(state, r, o)
+
+    def _plan_with_charge(self, state: RobotState, r: int, o: int) -> Plan | str:
+        """Eq 7: the charger minimising drive-there + wait + charge + drive-to-pick."""
+        ci = self.ci
+        e_max = int(ci.e_max[r])
+        pick = int(ci.pick_node[o])
+        best: tuple[int, int, int, int, int] | None = None  # cost, c, slot, begin, e_arrive
+        reachable = False
+        for c in range(ci.n_chargers):
+            at = int(ci.charger_node[c])
+            e_arrive = state.energy - int(self.net_leg[state.node, at])
+            if e_arrive < 0:
+                continue
+            reachable = True
+            if not self._covers_reserve(self._energy_after(e_max, at, o), o):
+                continue
+            slot = int(np.argmin(self.free_at[c]))
+            begin = max(state.time + int(ci.leg_time[state.node, at]), self.free_at[c][slot])
+            leave = begin + ci.charge_time(c, e_max - e_arrive)
+            cost = leave + int(ci.leg_time[at, pick]) - state.time
+            if best is None or cost < best[0]:
+                best = (cost, c, slot, begin, e_arrive)
+        if best is None:
+            return common.REASONS[common.FULL_NOT_ENOUGH if reachable else common.NO_CHARGER]  # type: ignore[return-value]
+        _, c, slot, begin, e_arrive = best
+        events = self._charge_detour(state, c, begin, e_arrive, e_max)
+        last = events[-1]
+        events += self._drive_and_execute(int(last.to_node), last.end, e_max, o)  # type: ignore[arg-type]
+        return Plan(events, booking=(c, slot))
+
+    def _charge_detour(
+        self, state: RobotState, c: int, begin: int, e_arrive: int, e_max: int
+    ) -> list[Event]:
+        """Drive to charger c, wait for the slot, charge to E_max (Eq 8-9)."""
+        at = int(self.ci.charger_node[c])
+        events = self._drive(state.node, at, state.time, state.energy)
+        arrive = events[-1].end if events else state.time
+        if begin > arrive:
+            events.append(Event("wait", arrive, begin, e_arrive, e_arrive, at, at, None, c))
+        end = begin + self.ci.charge_time(c, e_max - e_arrive)
+        events.append(Event("charge", begin, end, e_arrive, e_max, at, at, None, c))
+        return events
+
+    def _drive(self, a: int, b: int, time: int, energy: int) -> list[Event]:
+        """One travel event a -> b (none when already there)."""
+        ci = self.ci
+        if a == b and ci.leg_time[a, b] == 0 and ci.leg_energy[a, b] == ci.leg_harvest[a, b]:
+            return []
+        after = energy - int(ci.leg_energy[a, b]) + int(ci.leg_harvest[a, b])
+        return [Event("travel", time, time + int(ci.leg_time[a, b]), energy, after, a, b)]
+
+    def _drive_and_execute(self, node: int, time: int, energy: int, o: int) -> list[Event]:
+        """Drive to task o's pick node and execute it (Eq 10-13)."""
+        ci = self.ci
+        pick, drop = int(ci.pick_node[o]), int(ci.drop_node[o])
+        events = self._drive(node, pick, time, energy)
+        if events:
+            time, energy = events[-1].end, events[-1].energy_after
+        after = energy - int(ci.task_energy[o]) + int(ci.task_harvest[o])
+        events.append(
+            Event("task", time, time + int(ci.task_time[o]), energy, after, pick, drop, o)
+        )
+        return events
+
+    def commit(self, r: int, plan: Plan) -> None:
+        """Apply a plan: the robot moves on, the charger slot is booked."""
+        state = self.robots[r]
+        if plan.booking is not None:
+            c, slot = plan.booking
+            charge = next(e for e in plan.events if e.kind == "charge")
+            self.free_at[c][slot] = charge.end
+        state.events.extend(plan.events)
+        state.node, state.time, state.energy = plan.node, plan.end, plan.energy
+
+    def schedule(self) -> Schedule:
+        return Schedule([RobotSchedule(r, list(s.events)) for r, s in enumerate(self.robots)])
+
+
+def decode(
+    compiled: CompiledInstance,
+    assign: object,
+    priority: object | None = None,
+    energy_aware: bool = True,
+    safety_factor: float = 1.0,
+) -> Decoded:
+    """Decode one particle into a schedule (SPEC section 5).
+
+    Parameters
+    ----------
+    compiled
+        The instance.
+    assign
+        int[M]: the robot of each task.
+    priority
+        float[M] random keys; tasks are taken by increasing key (None: global order).
+    energy_aware
+        False: the EU decoder (no charging; energy ignored for feasibility).
+    safety_factor
+        Multiplies the reserve in the direct-execution test (Eq 6).
+    """
+    assign = common.check_particle(compiled, assign)
+    order = common.task_order(compiled.n_tasks, priority)
+    decoder = Decoder(compiled, energy_aware, safety_factor)
+    reason: str | None = None
+    placed = 0
+    for o in order:
+        r = int(assign[o])
+        plan = decoder.plan(r, int(o))
+        if isinstance(plan, str):
+            reason = f"{plan} (task {int(o)}, robot {r})"
+            break
+        decoder.commit(r, plan)
+        placed += 1
+    return _finish(compiled, decoder.schedule(), reason, compiled.n_tasks - placed)
+
+
+def _finish(
+    compiled: CompiledInstance, schedule: Schedule, reason: str | None, undecoded: int
+) -> Decoded:
+    """Deadlines, order sequence and the graded penalty of a decoded schedule."""
+    completion = np.zeros(compiled.n_orders, dtype=np.int64)
+    has_task = np.zeros(compiled.n_orders, dtype=bool)
+    for rs in schedule.robots:
+        for ev in rs.events:
+            if ev.kind == "task":
+                m = int(compiled.order_of[ev.task])
+                completion[m] = max(int(completion[m]), ev.end)
+                has_task[m] = True
+    lateness, out_of_sequence = common.order_violations(
+        completion, has_task, compiled.deadline, compiled.ordered_orders
+    )
+    if reason is None and lateness > 0:
+        reason = common.REASONS[common.DEADLINE]
+    if reason is None and out_of_sequence > 0:
+        reason = common.REASONS[common.SEQUENCE]
+    makespan = schedule.makespan()
+    if reason is None:
+        penalty = float(makespan)
+    else:
+        base = common.penalty_base(compiled)
+        penalty = base * (1 + undecoded) + float(lateness) + float(out_of_sequence)
+    return Decoded(reason is None, makespan, penalty, reason, schedule, lateness, undecoded)

@@ -1,0 +1,54 @@
+"""Turn a decoded particle into the common :class:`~easdst.result.Result` (SPEC section 6)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from easdst.compiled import CompiledInstance
+from easdst.decoder.reference import Decoded
+from easdst.result import Result, Variant
+
+
+def to_result(
+    compiled: CompiledInstance,
+    decoded: Decoded,
+    solver: str,
+    variant: Variant,
+    *,
+    runtime_s: float = 0.0,
+    seed: int | None = None,
+    bound: int | None = None,
+    stats: dict[str, Any] | None = None,
+    status: str | None = None,
+) -> Result:
+    """A Result for a decoded particle.
+
+    Feasible: status ``feasible`` (or ``status`` when given, e.g. ``optimal`` for brute force),
+    objective = makespan, the schedule attached. Infeasible: status ``infeasible``, no objective
+    and no schedule (heuristics report only feasible results, SPEC section 5), the decoder's
+    reason as the message.
+    """
+    if decoded.feasible:
+        return Result(
+            solver=solver,
+            variant=variant,
+            status=status or "feasible",
+            objective=int(decoded.makespan),
+            bound=bound,
+            runtime_s=runtime_s,
+            seed=seed,
+            schedule=decoded.schedule,
+            stats=dict(stats or {}),
+            instance=compiled.name,
+        )
+    return Result(
+        solver=solver,
+        variant=variant,
+        status="infeasible",
+        runtime_s=runtime_s,
+        seed=seed,
+        bound=bound,
+        stats=dict(stats or {}),
+        instance=compiled.name,
+        message=f"no feasible particle found: {decoded.reason}",
+    )

@@ -1,0 +1,1 @@
+"""Plots: instance maps, Gantt charts, benchmark figures (matplotlib, Agg back end)."""
