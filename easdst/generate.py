@@ -1,0 +1,334 @@
+"""Instance generator: the paper's experiments and random instances (SPEC section 8).
+
+``generate(preset, robots=, tasks=, orders=, seed=, **knobs)`` returns an
+:class:`easdst.schema.Instance`; the same arguments give the same instance, and
+:func:`easdst.instance.save_instance` then writes the same bytes.
+
+Presets (all on the paper warehouse of :func:`easdst.warehouse.paper_map`, six bulbs on a 3 x 2
+grid, one charger of capacity 2 at (0.5, 8.0), 20 Wh batteries, a full charge in 1350 s):
+
+``paper-validation`` (Fig 13)
+    4 robots, 50 tasks in 4 orders (tasks 0-12, 13-20, 21-35, 36-49), initial charges 25, 26,
+    11, 18 %, deadlines 550, 850, 1200, 1700 s. The source does not give the task positions:
+    picks are drawn uniformly from the 96 shelf-face points, drops from the four stations, and
+    payloads uniformly in [0.5, 1.5] kg (0.1 kg steps), all from ``seed``. The deadlines are
+    kept as published; ``deadline_scale`` multiplies them if our physics makes them too tight.
+    At seed 0 they are not: the greedy heuristic finds a schedule ending at 1594 s (the tasks
+    take 27-115 s each, 3485 s in all, and need 6.9 Wh against the fleet's 16 Wh of e0).
+``paper-a`` (Scenario A, Tables 2-3)
+    N = 6 robots with initial charges 42.9, 27.6, 16.7, 48.1, 57.3, 16.9 % of 20 Wh; M = ``tasks``
+    (the paper sweeps 10..80 in steps of 5; default 20); ``round(M / 10)`` orders of about ten
+    tasks (consecutive tasks, sizes differ by at most one); deadlines by the rule below.
+``paper-b`` (Scenario B)
+    M = 100, N = ``robots`` (the paper sweeps 6..20; default 6); initial charges cycle through
+    Scenario A's six values (the paper gives none for N > 6); ten orders; deadlines by the rule.
+``random``
+    Every knob free: ``robots`` (3), ``tasks`` (8), ``orders`` (2), ``chargers`` (1) with
+    ``capacity`` (2), ``deadline_slack`` (2.0), ``payload_min``/``payload_max`` (0.5/1.5 kg),
+    ``harvest_scale`` (1.0), ``battery_wh`` (20), ``full_charge_s`` (1350), ``charge_min``/
+    ``charge_max`` (initial charge fractions, 0.2/0.9), ``ordered_orders`` (True). Robots start
+    at random parking slots of the bottom corridor; chargers take the first ``chargers`` slots
+    of :data:`CHARGER_SLOTS`.
+
+Deadline rule (paper-a, paper-b, random)
+----------------------------------------
+The source does not say how its deadlines were set. Ours: let ``work(o)`` be task o's time
+(T_pick + loaded drive + T_drop) plus the shortest empty drive into its pick point from any
+robot start or drop point. A lower bound on the completion of order m (all orders <= m done)
+is ``LB(m) = max(sum of work over orders <= m / N, max over those tasks of (shortest start ->
+pick + task time))``: the work spread perfectly over all robots, ignoring charging. The
+deadline is ``ceil(slack * LB(m))`` seconds (``deadline_slack``, default 2.0), times
+``deadline_scale``. The bound ignores charging and the order sequence, and the perfect
+spread is rarely reachable: with slack 1.5 the greedy heuristic and APSO found no feasible
+schedule for paper-a (M = 40, 80) or paper-b (N = 6, 20) at seed 0, with 2.0 both always did
+(their makespans then sit at 0.6-0.9 of the last deadline, so the earlier deadlines bind). A
+slack near 1 makes instances infeasible; ``instances/small/tight-*`` uses the smallest slack
+(1.4) at which CP-SAT proves it feasible.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from easdst import constants as K
+from easdst.errors import EasdstError
+from easdst.harvest import paper_bulbs
+from easdst.schema import Bulb, Charger, Instance, Lighting, MapSpec, Order, Point, Robot, Task
+from easdst.warehouse import START_Y, drop_points, paper_map, shelf_pick_points
+
+PRESETS = ("paper-validation", "paper-a", "paper-b", "random")
+
+VALIDATION_ORDERS = ((0, 12), (13, 20), (21, 35), (36, 49))
+VALIDATION_CHARGES = (0.25, 0.26, 0.11, 0.18)
+VALIDATION_DEADLINES_S = (550.0, 850.0, 1200.0, 1700.0)
+SCENARIO_A_CHARGES = (0.429, 0.276, 0.167, 0.481, 0.573, 0.169)
+CHARGER_SLOTS = ((0.5, 8.0), (19.5, 8.0), (10.0, 8.0), (0.5, 13.5), (19.5, 13.5), (19.5, 2.0))
+TASKS_PER_ORDER = 10
+
+_KNOBS = {
+    "chargers": 1,
+    "capacity": K.CHARGER_CAPACITY,
+    "deadline_slack": 2.0,
+    "deadline_scale": 1.0,
+    "payload_min": 0.5,
+    "payload_max": 1.5,
+    "harvest_scale": 1.0,
+    "battery_wh": K.BATTERY_WH,
+    "full_charge_s": K.FULL_CHARGE_S,
+    "charge_min": 0.2,
+    "charge_max": 0.9,
+    "ordered_orders": True,
+    "name": None,
+}
+
+
+class GeneratorError(EasdstError):
+    """A generator request that makes no sense (unknown preset or knob, bad sizes)."""
+
+
+def start_slots(spec: MapSpec, count: int) -> list[Point]:
+    """Parking slots along the bottom corridor, 0.9 m apart, in rows 0.4 m apart."""
+    per_row = max(1, int((spec.width - 2 * 1.0) // 0.9) + 1)
+    return [
+        Point(x=round(1.0 + 0.9 * (i % per_row), 3), y=round(START_Y - 0.4 * (i // per_row), 3))
+        for i in range(count)
+    ]
+
+
+def _base(knobs: dict[str, Any]) -> tuple[MapSpec, Lighting, list[Charger]]:
+    spec = paper_map()
+    lighting = Lighting(
+        bulbs=[Bulb(x=round(x, 4), y=round(y, 4)) for x, y in paper_bulbs(spec.width, spec.height)],
+        scale=float(knobs["harvest_scale"]),
+    )
+    n_chargers = int(knobs["chargers"])
+    if not 1 <= n_chargers <= len(CHARGER_SLOTS):
+        raise GeneratorError(f"chargers must be 1..{len(CHARGER_SLOTS)}", field="chargers")
+    power = float(knobs["battery_wh"]) * K.J_PER_WH / float(knobs["full_charge_s"])
+    chargers = [
+        Charger(id=c, position=Point(x=x, y=y), capacity=int(knobs["capacity"]), power_w=power)
+        for c, (x, y) in enumerate(CHARGER_SLOTS[:n_chargers])
+    ]
+    return spec, lighting, chargers
+
+
+def _draw_tasks(
+    rng: np.random.Generator, spec: MapSpec, order_of: Sequence[int], knobs: dict[str, Any]
+) -> list[Task]:
+    picks = shelf_pick_points(spec)
+    drops = drop_points(spec)
+    lo, hi = float(knobs["payload_min"]), float(knobs["payload_max"])
+    if lo < 0 or hi < lo:
+        raise GeneratorError("need 0 <= payload_min <= payload_max", field="payload_min")
+    tasks = []
+    for i, order in enumerate(order_of):
+        p = picks[int(rng.integers(len(picks)))]
+        d = drops[int(rng.integers(len(drops)))]
+        w = round(float(rng.uniform(lo, hi)), 1)
+        tasks.append(Task(id=i, order=int(order), pick=p, drop=d, payload_kg=w))
+    return tasks
+
+
+def _split_orders(n_tasks: int, n_orders: int) -> list[int]:
+    """Consecutive, nearly equal orders: the order id of each task."""
+    return [
+        int(k) for k, part in enumerate(np.array_split(np.arange(n_tasks), n_orders)) for _ in part
+    ]
+
+
+def deadlines_by_rule(inst: Instance, slack: float) -> list[float]:
+    """Deadlines (s) of the rule in the module docstring, one per order in increasing id."""
+    from easdst.compile import _compile  # uncached: the deadlines below are placeholders
+
+    c = _compile(inst, None)
+    approach_from = np.concatenate([c.start_node, c.drop_node])
+    approach = c.leg_time[np.ix_(approach_from, c.pick_node)].min(axis=0)
+    first = c.leg_time[np.ix_(c.start_node, c.pick_node)].min(axis=0)
+    work = (c.task_time + approach) / K.DS_PER_S
+    single = (c.task_time + first) / K.DS_PER_S
+    out = []
+    for m in range(c.n_orders):
+        mask = c.order_of <= m
+        lb = max(float(work[mask].sum()) / c.n_robots, float(single[mask].max()))
+        out.append(float(math.ceil(slack * lb)))
+    return out
+
+
+def _with_deadlines(inst: Instance, deadlines: Sequence[float], scale: float) -> Instance:
+    ids = sorted(o.id for o in inst.orders)
+    orders = [
+        Order(id=i, deadline_s=round(d * scale, 3)) for i, d in zip(ids, deadlines, strict=True)
+    ]
+    return inst.model_copy(update={"orders": orders})
+
+
+def _assemble(
+    name: str,
+    description: str,
+    seed: int,
+    charges: Sequence[float],
+    order_of: Sequence[int],
+    knobs: dict[str, Any],
+    rng: np.random.Generator,
+    starts: Sequence[Point] | None = None,
+) -> Instance:
+    spec, lighting, chargers = _base(knobs)
+    starts = list(starts) if starts is not None else start_slots(spec, len(charges))
+    robots = [
+        Robot(
+            id=r,
+            start=starts[r],
+            battery_wh=float(knobs["battery_wh"]),
+            initial_charge=round(float(q), 4),
+        )
+        for r, q in enumerate(charges)
+    ]
+    tasks = _draw_tasks(rng, spec, order_of, knobs)
+    n_orders = max(order_of) + 1
+    orders = [Order(id=k, deadline_s=1e9) for k in range(n_orders)]
+    return Instance(
+        name=name,
+        description=description,
+        seed=seed,
+        map=spec,
+        lighting=lighting,
+        robots=robots,
+        tasks=tasks,
+        orders=orders,
+        chargers=chargers,
+        ordered_orders=bool(knobs["ordered_orders"]),
+    )
+
+
+def _validation(seed: int, knobs: dict[str, Any]) -> Instance:
+    rng = np.random.default_rng(seed)
+    order_of = [k for k, (a, b) in enumerate(VALIDATION_ORDERS) for _ in range(a, b + 1)]
+    inst = _assemble(
+        knobs["name"] or f"paper-validation-s{seed}",
+        "Validation case of the source (Fig 13): 4 robots, 50 tasks, 4 orders, published "
+        "deadlines and initial charges; task positions and payloads drawn from the seed.",
+        seed,
+        VALIDATION_CHARGES,
+        order_of,
+        knobs,
+        rng,
+    )
+    return _with_deadlines(inst, VALIDATION_DEADLINES_S, float(knobs["deadline_scale"]))
+
+
+def _by_rule(inst: Instance, knobs: dict[str, Any]) -> Instance:
+    deadlines = deadlines_by_rule(inst, float(knobs["deadline_slack"]))
+    return _with_deadlines(inst, deadlines, float(knobs["deadline_scale"]))
+
+
+def _paper_a(tasks: int | None, seed: int, knobs: dict[str, Any]) -> Instance:
+    m = 20 if tasks is None else tasks
+    orders = max(1, round(m / TASKS_PER_ORDER))
+    rng = np.random.default_rng(seed)
+    inst = _assemble(
+        knobs["name"] or f"paper-a-m{m}-s{seed}",
+        f"Scenario A of the source: N = 6, M = {m}; orders of about ten tasks; deadlines by "
+        f"the lower-bound rule times slack {knobs['deadline_slack']}.",
+        seed,
+        SCENARIO_A_CHARGES,
+        _split_orders(m, orders),
+        knobs,
+        rng,
+    )
+    return _by_rule(inst, knobs)
+
+
+def _paper_b(robots: int | None, seed: int, knobs: dict[str, Any]) -> Instance:
+    n = 6 if robots is None else robots
+    rng = np.random.default_rng(seed)
+    charges = [SCENARIO_A_CHARGES[r % len(SCENARIO_A_CHARGES)] for r in range(n)]
+    inst = _assemble(
+        knobs["name"] or f"paper-b-n{n}-s{seed}",
+        f"Scenario B of the source: M = 100, N = {n}; initial charges cycle through "
+        f"Scenario A's; deadlines by the lower-bound rule times slack {knobs['deadline_slack']}.",
+        seed,
+        charges,
+        _split_orders(100, 10),
+        knobs,
+        rng,
+    )
+    return _by_rule(inst, knobs)
+
+
+def _random(
+    robots: int | None, tasks: int | None, orders: int | None, seed: int, knobs: dict[str, Any]
+) -> Instance:
+    n = 3 if robots is None else robots
+    m = 8 if tasks is None else tasks
+    k = 2 if orders is None else orders
+    if k > m:
+        raise GeneratorError(f"{k} orders cannot all get a task out of {m}", field="orders")
+    rng = np.random.default_rng(seed)
+    lo, hi = float(knobs["charge_min"]), float(knobs["charge_max"])
+    if not 0 <= lo <= hi <= 1:
+        raise GeneratorError("need 0 <= charge_min <= charge_max <= 1", field="charge_min")
+    charges = [round(float(q), 3) for q in rng.uniform(lo, hi, size=n)]
+    slots = start_slots(paper_map(), max(n, 20))
+    pick = rng.choice(len(slots), size=n, replace=False)
+    starts = [slots[int(i)] for i in pick]
+    inst = _assemble(
+        knobs["name"] or f"random-n{n}-m{m}-s{seed}",
+        f"Random instance: N = {n}, M = {m}, {k} orders; deadlines by the lower-bound rule "
+        f"times slack {knobs['deadline_slack']}.",
+        seed,
+        charges,
+        _split_orders(m, k),
+        knobs,
+        rng,
+        starts=starts,
+    )
+    return _by_rule(inst, knobs)
+
+
+def generate(
+    preset: str,
+    *,
+    robots: int | None = None,
+    tasks: int | None = None,
+    orders: int | None = None,
+    seed: int = 0,
+    **knobs: Any,
+) -> Instance:
+    """Generate an instance of ``preset`` (see the module docstring for presets and knobs)."""
+    unknown = set(knobs) - set(_KNOBS)
+    if unknown:
+        raise GeneratorError(
+            f"unknown knob(s) {sorted(unknown)}; known: {sorted(_KNOBS)}", field="knobs"
+        )
+    for key, value in (("robots", robots), ("tasks", tasks), ("orders", orders)):
+        if value is not None and value < 1:
+            raise GeneratorError(f"{key} must be >= 1", field=key)
+    full = {**_KNOBS, **{k: v for k, v in knobs.items() if v is not None}}
+    if preset == "paper-validation":
+        _refuse(preset, robots=robots, tasks=tasks, orders=orders)
+        return _validation(seed, full)
+    if preset == "paper-a":
+        _refuse(preset, robots=robots, orders=orders)
+        return _paper_a(tasks, seed, full)
+    if preset == "paper-b":
+        _refuse(preset, tasks=tasks, orders=orders)
+        return _paper_b(robots, seed, full)
+    if preset == "random":
+        return _random(robots, tasks, orders, seed, full)
+    raise GeneratorError(
+        f"unknown preset {preset!r}", field="preset", fix=f"use one of {', '.join(PRESETS)}"
+    )
+
+
+def _refuse(preset: str, **fixed: int | None) -> None:
+    for key, value in fixed.items():
+        if value is not None:
+            raise GeneratorError(
+                f"preset {preset} fixes {key}",
+                field=key,
+                fix=f"drop --{key} or use --preset random",
+            )
