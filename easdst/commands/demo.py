@@ -1,15 +1,20 @@
-"""``easdst demo``: the main job on an embedded default."""
+"""``easdst demo``: the main job on an embedded default (see :mod:`easdst.demo`)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
 def register(app: typer.Typer) -> None:
     @app.command()
-    def demo() -> None:
-        """Run the main job on an embedded default (not built yet: prints what it will do)."""
-        typer.echo(
-            "easdst demo is not built yet: it will generate a small paper-like instance, "
-            "solve it with CP-SAT and APSO/PSO/GA (EA and EU) and report ORE."
-        )
+    def demo(
+        out: Path = typer.Option(Path("results/demo"), "-o", "--out", help="Output folder."),
+        runs: int = typer.Option(5, help="Runs (seeds) per heuristic and energy mode."),
+        time_limit: float = typer.Option(60.0, help="CP-SAT time limit per solve (s)."),
+    ) -> None:
+        """Solve a small paper-like instance exactly (CP-SAT) and with APSO/PSO/GA, EA and EU."""
+        from easdst.demo import run_demo
+
+        run_demo(out, runs=runs, time_limit=time_limit)

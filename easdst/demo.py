@@ -1,0 +1,281 @@
+"""The main job on an embedded default (``easdst demo``, what ``make demo`` runs).
+
+One paper-like instance small enough for a proven optimum: the paper warehouse, 3 robots with
+1.5 Wh batteries (so they must charge), a 300 s full charge on the one charger of capacity 1,
+8 tasks in 2 orders. It is solved
+
+* exactly, with CP-SAT (``sequence=fixed``, ``charging=full``: the decoder's own search space,
+  so ORE compares like with like), in EA and in EU;
+* with APSO, PSO and GA at the study's settings (S = 100, 100 iterations, stop after 15 equal
+  bests), EA and EU, over a few seeds.
+
+It prints one table (objective, ORE against the proven optimum of the same energy mode,
+runtime, executed makespan of the EU plan under the reactive 10 % rule and its depletion
+failures) and writes, under ``results/demo/``: the map PNG, the Gantt charts of the optimum and
+of the best heuristic, and ``report.md``. Every schedule passes :func:`easdst.verify.verify`
+(through :func:`easdst.solvers.solve`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from easdst.compile import compile_instance
+from easdst.compiled import CompiledInstance
+from easdst.decoder import execute_eu
+from easdst.generate import generate
+from easdst.instance import save_instance
+from easdst.metrics import relative_error
+from easdst.result import Result, Variant, write_atomic
+from easdst.solvers import solve
+
+DEMO_INSTANCE: dict[str, Any] = {
+    "preset": "random",
+    "robots": 3,
+    "tasks": 8,
+    "orders": 2,
+    "seed": 3,
+    "battery_wh": 1.5,
+    "full_charge_s": 300.0,
+    "capacity": 1,
+    "deadline_slack": 4.0,
+    "charge_min": 0.2,
+    "charge_max": 0.6,
+    "name": "demo",
+}
+HEURISTICS = ("apso", "pso", "ga")
+PAPER_PARAMS = {"population": 100, "iterations": 100, "stall": 15}
+
+
+@dataclass
+class DemoRow:
+    solver: str
+    energy: str
+    best: int | None
+    mean: float | None
+    ore: float | None
+    runtime_s: float
+    executed: int | None
+    failures: int | None
+    result: Result | None
+
+
+def build_instance() -> tuple[Any, CompiledInstance]:
+    knobs = dict(DEMO_INSTANCE)
+    preset = knobs.pop("preset")
+    inst = generate(preset, **knobs)
+    return inst, compile_instance(inst)
+
+
+def _exact(ci: CompiledInstance, energy: str, time_limit: float) -> Result:
+    return solve(ci, "cpsat", Variant("fixed", "full", energy), time_limit=time_limit, seed=0)  # type: ignore[arg-type]
+
+
+def _heuristic_row(
+    ci: CompiledInstance, name: str, energy: str, runs: int, reference: int | None
+) -> DemoRow:
+    results = [
+        solve(ci, name, Variant("fixed", "full", energy), seed=k, params=dict(PAPER_PARAMS))  # type: ignore[arg-type]
+        for k in range(runs)
+    ]
+    feasible = [r for r in results if r.objective is not None and r.feasible]
+    best = min(feasible, key=lambda r: r.objective or 0) if feasible else None
+    values = [int(r.objective) for r in feasible if r.objective is not None]
+    mean = sum(values) / len(values) if values else None
+    runtime = sum(r.runtime_s for r in results) / len(results)
+    executed = failures = None
+    if energy == "unaware" and best is not None:
+        executed = best.stats.get("executed_makespan")
+        failures = best.stats.get("failures")
+    ore = None
+    if best is not None and reference:
+        ore = relative_error(int(best.objective or 0), reference)
+    return DemoRow(
+        name,
+        energy,
+        int(best.objective) if best and best.objective is not None else None,
+        mean,
+        ore,
+        runtime,
+        executed,
+        failures,
+        best,
+    )
+
+
+def run_demo(
+    out_dir: Path = Path("results/demo"),
+    runs: int = 5,
+    time_limit: float = 60.0,
+    console: Any = None,
+) -> list[DemoRow]:
+    """Run the demo; write its files to ``out_dir``; return the table rows."""
+    from rich.console import Console
+
+    from easdst.plots.gantt import plot_gantt
+    from easdst.plots.map import plot_instance
+
+    con = console or Console()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    inst, ci = build_instance()
+    save_instance(inst, out_dir / "instance.json")
+    plot_instance(inst, out_dir / "map.png")
+    con.print(
+        f"[bold]Instance[/]: {ci.n_robots} robots, {ci.n_tasks} tasks, {ci.n_orders} orders, "
+        f"{ci.n_chargers} charger (capacity {int(ci.capacity[0])}), batteries "
+        f"{DEMO_INSTANCE['battery_wh']} Wh"
+    )
+    rows: list[DemoRow] = []
+    exact: dict[str, Result] = {}
+    with con.status("CP-SAT: proving the optima (EA and EU)..."):
+        for energy in ("aware", "unaware"):
+            res = _exact(ci, energy, time_limit)
+            exact[energy] = res
+            executed = failures = None
+            if energy == "unaware" and res.schedule is not None:
+                run = execute_eu(ci, res.schedule.assignment(ci.n_tasks))
+                executed, failures = run.makespan, run.failures
+            rows.append(
+                DemoRow(
+                    "cpsat",
+                    energy,
+                    res.objective,
+                    res.objective,
+                    0.0 if res.status == "optimal" else None,
+                    res.runtime_s,
+                    executed,
+                    failures,
+                    res,
+                )
+            )
+    for name in HEURISTICS:
+        for energy in ("aware", "unaware"):
+            with con.status(
+                f"{name.upper()} ({'EA' if energy == 'aware' else 'EU'}), {runs} runs..."
+            ):
+                ref = exact[energy].objective if exact[energy].status == "optimal" else None
+                rows.append(_heuristic_row(ci, name, energy, runs, ref))
+    _print_table(con, rows, runs)
+    _write_files(out_dir, ci, rows, exact, runs, time.perf_counter() - t0, plot_gantt)
+    con.print(
+        f"\nWrote {out_dir}/: map.png, gantt-optimum.png, gantt-best-heuristic.png, report.md"
+    )
+    con.print(
+        "\n[bold]Bigger runs[/]:\n"
+        "  easdst generate --preset paper-a --tasks 40 -o a40.json\n"
+        "  easdst solve a40.json --solver cpsat --time-limit 120 -o a40-cpsat.json\n"
+        "  easdst solve a40.json --solver apso --population 1000 -o a40-apso.json\n"
+        "  easdst bench bench/quick.toml -o quick.sqlite && easdst report quick.sqlite\n"
+        "  easdst bench bench/paper-scenario-a.toml   # the full Scenario A (long)"
+    )
+    return rows
+
+
+def _fmt(value: Any, digits: int = 1) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _table_lines(rows: list[DemoRow]) -> list[list[str]]:
+    out = []
+    for r in rows:
+        out.append(
+            [
+                r.solver,
+                "EA" if r.energy == "aware" else "EU",
+                _fmt(None if r.best is None else r.best / 10),
+                _fmt(None if r.mean is None else r.mean / 10),
+                _fmt(r.ore, 2),
+                _fmt(r.runtime_s, 3),
+                _fmt(None if r.executed is None else r.executed / 10)
+                + (" †" if r.failures else ""),
+                _fmt(r.failures),
+            ]
+        )
+    return out
+
+
+HEADER = [
+    "solver",
+    "energy",
+    "best (s)",
+    "mean (s)",
+    "ORE (%)",
+    "runtime (s)",
+    "EU executed (s)",
+    "EU failures",
+]
+
+
+def _print_table(con: Any, rows: list[DemoRow], runs: int) -> None:
+    from rich.table import Table
+
+    table = Table(title=f"Demo: makespan against the proven optimum ({runs} runs per heuristic)")
+    for h in HEADER:
+        table.add_column(h, justify="right" if h not in ("solver", "energy") else "left")
+    for line in _table_lines(rows):
+        table.add_row(*line)
+    con.print(table)
+    con.print(
+        "† the executed EU plan did not finish: a robot ran flat (the reactive 10 % rule "
+        "charges too late on these small batteries); its makespan counts only what ran."
+    )
+
+
+def _write_files(
+    out_dir: Path,
+    ci: CompiledInstance,
+    rows: list[DemoRow],
+    exact: dict[str, Result],
+    runs: int,
+    wall: float,
+    plot_gantt: Any,
+) -> None:
+    import matplotlib.pyplot as plt
+
+    opt = exact["aware"]
+    if opt.schedule is not None:
+        fig = plot_gantt(opt.schedule, ci, out_dir / "gantt-optimum.png", title="CP-SAT optimum")
+        plt.close(fig)
+    ea = [r for r in rows if r.energy == "aware" and r.solver != "cpsat" and r.result is not None]
+    best = min(ea, key=lambda r: r.best or 0) if ea else None
+    if best is not None and best.result is not None and best.result.schedule is not None:
+        fig = plot_gantt(
+            best.result.schedule,
+            ci,
+            out_dir / "gantt-best-heuristic.png",
+            title=f"{best.solver.upper()}, best of {runs} runs",
+        )
+        plt.close(fig)
+    lines = [
+        "# easdst demo",
+        "",
+        f"Instance `{ci.name}` ({ci.n_robots} robots, {ci.n_tasks} tasks, {ci.n_orders} orders); "
+        f"made by `easdst demo` in {wall:.0f} s.",
+        "",
+        f"CP-SAT status EA: {opt.status} (bound {opt.bound}), EU: {exact['unaware'].status}. "
+        "ORE = |best - optimum| / optimum of the same energy mode (Eq 32), sequence fixed, full "
+        "charging. EU executed: the energy-blind plan run with the reactive 10 % charging rule "
+        "(† = a robot ran flat, so the plan did not finish).",
+        "",
+        "| " + " | ".join(HEADER) + " |",
+        "|" + "---|" * len(HEADER),
+    ]
+    lines += ["| " + " | ".join(line) + " |" for line in _table_lines(rows)]
+    lines += [
+        "",
+        "![map](map.png)",
+        "",
+        "![optimum](gantt-optimum.png)",
+        "",
+        "![best heuristic](gantt-best-heuristic.png)",
+        "",
+    ]
+    write_atomic(out_dir / "report.md", "\n".join(lines))
