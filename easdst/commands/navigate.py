@@ -1,9 +1,153 @@
-"""CLI commands (owner fills in; see easdst.cli)."""
+"""``easdst navigate``: energy-harvesting-aware path planning (SPEC section 11, navigation/).
+
+- ``easdst navigate list``: the Table 10 scenarios.
+- ``easdst navigate run --scenario base1 --method qlearning|ppo|exact [--eh/--no-eh] -o DIR``:
+  one run (both EH settings with ``--both``), its trials and a report in DIR.
+- ``easdst navigate study CONFIG.toml -o DIR [--workers N] [--cache DIR]``: a batch study
+  through Dask into ``DIR/runs.sqlite`` and ``DIR/report.md``.
+- ``easdst navigate show --scenario base1 [--store DIR/runs.sqlite --method M --eh --start K]
+  [-o PNG]``: the grid (and a stored path) as text, or as a PNG.
+"""
 
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path
+
 import typer
+
+nav = typer.Typer(
+    help="Energy-harvesting-aware grid navigation: Q-learning, PPO, exact optimum.",
+    no_args_is_help=True,
+)
+
+
+@nav.command("list")
+def list_scenarios() -> None:
+    """List the Table 10 scenarios."""
+    from navigation.cases import table10_scenarios
+
+    for name, sc in table10_scenarios().items():
+        typer.echo(
+            f"{name:14s} {sc.size}x{sc.size} robots={sc.n_robots} lights={len(sc.lights)} "
+            f"w={sc.reward_weight} range={sc.eh_range} episodes={sc.train.episodes} ppo={sc.train.ppo_timesteps}"
+        )
+
+
+@nav.command("run")
+def run(
+    scenario: str = typer.Option("base1", help="Table 10 scenario name (see `navigate list`)."),
+    method: str = typer.Option("qlearning", help="qlearning, ppo or exact."),
+    eh: bool = typer.Option(True, "--eh/--no-eh", help="Harvest in the reward."),
+    both: bool = typer.Option(False, help="Run with and without EH (for the ratio columns)."),
+    seed: int = typer.Option(0, help="Training seed."),
+    episodes: int = typer.Option(0, help="Override the Q-learning episodes (0: the scenario's)."),
+    timesteps: int = typer.Option(0, help="Override the PPO timesteps (0: the scenario's)."),
+    exact: str = typer.Option("dp", help="Two-robot optimum: dp or cpsat."),
+    cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
+    out: Path = typer.Option(Path("nav-out"), "-o", "--out", help="Output directory."),
+) -> None:
+    """Train and evaluate one method on one scenario; with the exact optimum for the gap."""
+    from navigation.report import write_report
+    from navigation.runner import run_one
+    from navigation.store import connect, read_runs, write_run
+
+    con = connect(out / "runs.sqlite")
+    settings = (False, True) if both else (eh,)
+    methods = [method] if method == "exact" else [method, "exact"]
+    for m in methods:
+        for e in settings:
+            t0 = time.perf_counter()
+            row = run_one(
+                scenario,
+                m,
+                e,
+                seed=seed,
+                cache_dir=cache,
+                episodes=episodes or None,
+                ppo_timesteps=timesteps or None,
+                exact_method=exact,
+                qtable_dir=out / "qtables",
+            )
+            write_run(con, row)
+            typer.echo(
+                f"{scenario} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
+                f"successes, path {row['avg_path_length']:.2f}, EH {row['avg_eh']:.2f}, "
+                f"mean reward {row['mean_total_reward']:.3f} ({time.perf_counter() - t0:.2f} s)"
+            )
+    con.close()
+    report = write_report(read_runs(out / "runs.sqlite"), out)
+    typer.echo(f"report: {report}")
+
+
+@nav.command("study")
+def study(
+    config: Path = typer.Argument(..., help="Study TOML (see bench/navigation-*.toml)."),
+    out: Path = typer.Option(Path("nav-study"), "-o", "--out", help="Output directory."),
+    workers: int = typer.Option(0, help="Dask workers (0: the config's; 1: in-process)."),
+    cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
+) -> None:
+    """Run a batch study and write its SQLite store and report."""
+    from rich.progress import Progress
+
+    from navigation.report import write_report
+    from navigation.store import read_runs
+    from navigation.study import load_config, run_study, tasks_of
+
+    cfg = load_config(config)
+    if workers:
+        cfg["workers"] = workers
+    t0 = time.perf_counter()
+    with Progress() as progress:
+        bar = progress.add_task("navigation runs", total=len(tasks_of(cfg)))
+
+        def tick(done, total, task):
+            progress.update(bar, completed=done, description=f"{task['scenario']} {task['method']}")
+
+        db = run_study(cfg, out, cache_dir=cache, progress=tick)
+    report = write_report(read_runs(db), out)
+    (out / "config.json").write_text(json.dumps(cfg, indent=1))
+    typer.echo(f"{db}, {report} ({time.perf_counter() - t0:.1f} s)")
+
+
+@nav.command("show")
+def show(
+    scenario: str = typer.Option("base1", help="Table 10 scenario name."),
+    store: Path = typer.Option(None, help="A runs.sqlite to take a path from."),
+    method: str = typer.Option("qlearning", help="Method of the stored path."),
+    eh: bool = typer.Option(True, "--eh/--no-eh", help="EH setting of the stored path."),
+    start: int = typer.Option(0, help="Index of the start position."),
+    out: Path = typer.Option(None, "-o", "--out", help="Write a PNG instead of text."),
+) -> None:
+    """Print the grid (and one stored path) as text, or draw it to a PNG."""
+    from navigation.cases import get_scenario
+    from navigation.render import render_png, render_text
+    from navigation.scenario import ScenarioError
+    from navigation.store import read_runs
+
+    sc = get_scenario(scenario)
+    paths: list = [[s] for s in sc.starts[start]] if sc.starts else []
+    if store is not None:
+        match = [
+            r
+            for r in read_runs(store)
+            if (r["scenario"], r["method"], r["eh"]) == (scenario, method, eh)
+        ]
+        if not match:
+            raise ScenarioError(f"no {method} run with eh={eh} for {scenario}", file=str(store))
+        trial = match[0]["trials"][start]
+        paths = trial["paths"]
+        typer.echo(
+            f"reward {trial['total_reward']:.3f}, EH {sum(trial['eh']):.3f}, steps {trial['steps']}"
+        )
+    if out is not None:
+        render_png(sc, paths, out, title=f"{scenario} {method} {'EH' if eh else 'no EH'}")
+        typer.echo(str(out))
+    else:
+        typer.echo(render_text(sc, paths), nl=False)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the app."""
+    """Add the ``navigate`` sub-app."""
+    app.add_typer(nav, name="navigate")

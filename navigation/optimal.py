@@ -1,0 +1,178 @@
+"""Exact reference paths: the best cumulative reward within the step limit (SPEC section 11).
+
+The value optimised is exactly what :func:`navigation.evaluate.rollout` accumulates: per
+robot, the sum of its step rewards until it reaches its goal (then it stops, keeps its cell and
+earns nothing more) or until ``horizon`` steps have passed; totalled over robots. Every action
+of the environment is allowed, including the "bumps" (a move out of the grid or into an
+obstacle or a robot leaves the robot in place with its penalty): with EH on, a bump next to a
+light can pay, and the optimum may use it. Robots act in index order inside a step, as in the
+environment, so robot 1 may follow robot 0 into the cell it just left but not the reverse.
+
+Three solvers:
+
+- :func:`optimal_single`: dynamic programming over cell x step (one robot).
+- :func:`optimal_joint_dp`: the same over (cell, cell) x step for two robots; exact and fast
+  (about 10^4 joint states on 10x10), used to cross-check CP-SAT.
+- :func:`optimal_cpsat`: a time-expanded CP-SAT model for two robots (flows of cells per robot,
+  vertex, swap and move-order conflicts; ``num_workers = 1``). Rewards are scaled to integers
+  (``SCALE``) for CP-SAT; every returned path is replayed through the environment, and its
+  replayed (float) reward is what is reported.
+
+Each returns, per start, the joint action sequence; :func:`optimal_trials` replays them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+
+from navigation.evaluate import Trial, replay
+from navigation.scenario import Cell, Scenario, ScenarioError
+from navigation.world import ACTIONS, DONE, harvest_map, move_outcome, step_reward
+
+SCALE = 1_000_000
+
+
+def _cells(scenario: Scenario) -> tuple[list[Cell], dict[Cell, int]]:
+    cells = scenario.free_cells()
+    return cells, {c: i for i, c in enumerate(cells)}
+
+
+def _robot_step(scenario, harvest, goal, cell, action, others, use_eh) -> tuple[Cell, float]:
+    nxt, kind = move_outcome(scenario, cell, action, others)
+    if nxt == goal:
+        kind = DONE
+    return nxt, step_reward(scenario, kind, float(harvest[nxt]), use_eh)
+
+
+# ----------------------------------------------------------------------------- one robot (DP)
+def optimal_single(scenario: Scenario, use_eh: bool, start: Cell) -> tuple[float, list[list[int]]]:
+    """Best reward and its action sequence for one robot from ``start`` (DP over cell x step)."""
+    if scenario.n_robots != 1:
+        raise ScenarioError("optimal_single needs a one-robot scenario", field=scenario.name)
+    cells, index = _cells(scenario)
+    goal, harvest, n, horizon = (
+        scenario.goals[0],
+        harvest_map(scenario),
+        len(cells),
+        scenario.horizon,
+    )
+    nxt = np.zeros((n, 4), dtype=np.int64)
+    rew = np.zeros((n, 4))
+    for i, cell in enumerate(cells):
+        for a in range(4):
+            target, r = _robot_step(scenario, harvest, goal, cell, a, set(), use_eh)
+            nxt[i, a], rew[i, a] = index[target], r
+    at_goal = np.zeros(n, dtype=bool)
+    at_goal[index[goal]] = True
+    value = np.zeros(n)  # value-to-go with 0 steps left
+    policy = np.zeros((horizon, n), dtype=np.int64)
+    for t in range(horizon - 1, -1, -1):
+        q = rew + np.where(at_goal[nxt], 0.0, value[nxt])
+        policy[t] = np.argmax(q, axis=1)
+        value = q.max(axis=1)
+    s, actions = index[(int(start[0]), int(start[1]))], []
+    for t in range(horizon):
+        if at_goal[s]:
+            break
+        a = int(policy[t, s])
+        actions.append([a])
+        s = int(nxt[s, a])
+    return float(value[index[(int(start[0]), int(start[1]))]]), actions
+
+
+# ---------------------------------------------------------------------------- two robots (DP)
+def _joint_tables(scenario: Scenario, use_eh: bool):
+    cells, index = _cells(scenario)
+    g0, g1 = scenario.goals
+    harvest = harvest_map(scenario)
+    states = [(a, b) for a in cells for b in cells if a != b]
+    sid = {s: k for k, s in enumerate(states)}
+    nxt = np.zeros((len(states), 16), dtype=np.int64)
+    rew = np.zeros((len(states), 16))
+    for k, (c0, c1) in enumerate(states):
+        for j, (a0, a1) in enumerate(itertools.product(range(4), repeat=2)):
+            r = 0.0
+            n0 = c0
+            if c0 != g0:
+                n0, r0 = _robot_step(scenario, harvest, g0, c0, a0, {c1}, use_eh)
+                r += r0
+            n1 = c1
+            if c1 != g1:
+                n1, r1 = _robot_step(scenario, harvest, g1, c1, a1, {n0}, use_eh)
+                r += r1
+            nxt[k, j], rew[k, j] = sid[(n0, n1)], r
+    terminal = np.array([s == (g0, g1) for s in states])
+    return states, sid, nxt, rew, terminal
+
+
+def optimal_joint_dp(
+    scenario: Scenario, use_eh: bool, starts
+) -> list[tuple[float, list[list[int]]]]:
+    """Best total reward and joint actions for two robots, per start (DP over joint states)."""
+    if scenario.n_robots != 2:
+        raise ScenarioError("optimal_joint_dp needs a two-robot scenario", field=scenario.name)
+    _, sid, nxt, rew, terminal = _joint_tables(scenario, use_eh)
+    value = np.zeros(len(sid))
+    policy = np.zeros((scenario.horizon, len(sid)), dtype=np.int64)
+    for t in range(scenario.horizon - 1, -1, -1):
+        q = rew + np.where(terminal[nxt], 0.0, value[nxt])
+        policy[t] = np.argmax(q, axis=1)
+        value = q.max(axis=1)
+    out = []
+    for start in starts:
+        s0 = s = sid[(tuple(start[0]), tuple(start[1]))]  # type: ignore[index]
+        actions: list[list[int]] = []
+        for t in range(scenario.horizon):
+            if terminal[s]:
+                break
+            j = int(policy[t, s])
+            actions.append([j // 4, j % 4])
+            s = int(nxt[s, j])
+        out.append((float(value[s0]), actions))
+    return out
+
+
+def optimal_trials(
+    scenario: Scenario, use_eh: bool, method: str = "auto", time_limit: float = 60.0
+):
+    """Exact optimum for every start of the scenario, replayed as :class:`Trial` objects.
+
+    ``method``: ``dp`` (one robot: cell x step; two robots: joint DP), ``cpsat`` (two robots;
+    one robot always uses the DP) or ``auto`` (DP for one robot, CP-SAT for two). Returns ``(trials, info)`` where ``info``
+    holds the solver, the claimed objective per start and the solve time.
+    """
+    t0 = time.perf_counter()
+    starts = scenario.starts
+    if method == "auto":
+        method = "dp" if scenario.n_robots == 1 else "cpsat"
+    if scenario.n_robots == 1:  # the cell x step DP is exact; CP-SAT is for two robots
+        method = "dp"
+        solved = [optimal_single(scenario, use_eh, s[0]) for s in starts]
+        statuses = ["optimal"] * len(starts)
+    elif method == "dp":
+        solved = optimal_joint_dp(scenario, use_eh, starts)
+        statuses = ["optimal"] * len(starts)
+    elif method == "cpsat":
+        from navigation.optimal_cpsat import optimal_cpsat
+
+        results = [optimal_cpsat(scenario, use_eh, s, time_limit=time_limit) for s in starts]
+        solved = [(r.objective, r.actions) for r in results]
+        statuses = [r.status for r in results]
+    else:
+        raise ScenarioError(f"unknown exact method {method!r}", field="method", fix="dp or cpsat")
+    trials: list[Trial] = [
+        replay(scenario, use_eh, s, acts) for s, (_, acts) in zip(starts, solved, strict=True)
+    ]
+    info = {
+        "solver": method,
+        "claimed": [v for v, _ in solved],
+        "status": statuses,
+        "time_s": time.perf_counter() - t0,
+    }
+    return trials, info
+
+
+__all__ = ["ACTIONS", "SCALE", "optimal_joint_dp", "optimal_single", "optimal_trials"]

@@ -1,0 +1,84 @@
+"""PPO from Stable-Baselines3 on :class:`navigation.gym_env.NavigationEnv` (optional ``rl`` extra).
+
+As in the study: ``PPO("MultiInputPolicy", env)`` with the library's default hyper-parameters (except a shorter rollout when the budget is below 2048 steps),
+one environment (SB3 wraps it in a ``DummyVecEnv``), the model saved once trained and reloaded
+when it exists. Decisions: the seed is fixed (``seed=``) and torch runs on one thread; episodes
+are truncated at the scenario's ``max_steps`` (the study never truncated). In evaluation the
+policy's per-robot action probabilities (deterministic mode: the most likely action first)
+give the ranking that the next-best-on-collision rule of :mod:`navigation.evaluate` needs.
+
+This module is the only one that imports torch or stable_baselines3, and only inside its
+functions, so the core package works without the extra.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from navigation.scenario import Scenario, ScenarioError
+from navigation.world import GridWorld
+
+
+def _require_sb3():
+    try:
+        import stable_baselines3
+    except ImportError as exc:  # pragma: no cover - depends on the extra
+        raise ScenarioError(
+            "PPO needs the rl extra (torch, stable-baselines3)",
+            field="method",
+            fix='pip install -e ".[rl]"',
+        ) from exc
+    return stable_baselines3
+
+
+def train_ppo(
+    scenario: Scenario,
+    use_eh: bool,
+    timesteps: int | None = None,
+    seed: int = 0,
+    path: Path | None = None,
+):
+    """Train (or load from ``path`` if it exists) a PPO model; returns the SB3 model."""
+    sb3 = _require_sb3()
+    import torch
+
+    from navigation.gym_env import NavigationEnv
+
+    torch.set_num_threads(1)
+    env = NavigationEnv(scenario, use_eh)
+    if path is not None and Path(path).exists():
+        return sb3.PPO.load(str(path), env=env, device="cpu")
+    timesteps = timesteps or scenario.train.ppo_timesteps
+    # SB3's default rollout is 2048 steps; a smaller budget (tests) gets a rollout of its size
+    n_steps = min(2048, max(64, timesteps))
+    model = sb3.PPO("MultiInputPolicy", env, verbose=0, seed=seed, device="cpu", n_steps=n_steps)
+    model.learn(total_timesteps=timesteps)
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        model.save(str(path))
+    return model
+
+
+def ppo_policy(model, scenario: Scenario):
+    """A ranking policy for :func:`navigation.evaluate.rollout` from a trained PPO model."""
+    import torch
+
+    constant = {"goals": np.array(scenario.goals, dtype=np.int64)}
+    if scenario.obstacles:
+        constant["obstacles"] = np.array(scenario.obstacles, dtype=np.int64)
+    if scenario.lights:
+        constant["lights"] = np.array(scenario.lights, dtype=np.int64)
+
+    def policy(world: GridWorld) -> list[list[int]]:
+        obs = {"robots": np.array(world.positions, dtype=np.int64), **constant}
+        tensor, _ = model.policy.obs_to_tensor(obs)
+        with torch.no_grad():
+            dist = model.policy.get_distribution(tensor)
+        return [
+            [int(a) for a in np.argsort(-d.probs[0].numpy(), kind="stable")]
+            for d in dist.distribution
+        ]
+
+    return policy

@@ -1,0 +1,71 @@
+"""``easdst navigate`` and the study runner (easdst.commands.navigate, navigation.study)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from navigation.report import write_report
+from navigation.store import read_runs
+from navigation.study import load_config, run_study, tasks_of
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _easdst(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    code = "import sys; from easdst.cli import main; main(sys.argv[1:])"
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], cwd=cwd, capture_output=True, text=True
+    )
+
+
+def test_navigate_run_writes_one_store_row_per_run_and_a_report(tmp_path):
+    out = tmp_path / "out"
+    res = _easdst(
+        "navigate",
+        "run",
+        "--scenario",
+        "grid5-r1",
+        "--method",
+        "qlearning",
+        "--both",
+        "--episodes",
+        "300",
+        "--cache",
+        str(tmp_path / "cache"),
+        "-o",
+        str(out),
+        cwd=tmp_path,
+    )
+    assert res.returncode == 0, res.stderr
+    rows = read_runs(out / "runs.sqlite")
+    assert {(r["method"], r["eh"]) for r in rows} == {
+        (m, e) for m in ("qlearning", "exact") for e in (False, True)
+    }
+    report = (out / "report.md").read_text()
+    assert "Gap %" in report and "grid5-r1" in report
+    assert (out / "qtables" / "grid5-r1-eh.npy").exists()
+
+
+def test_navigate_show_prints_the_grid_with_obstacles(tmp_path):
+    res = _easdst("navigate", "show", "--scenario", "base1", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.count("X") == 3 and "G" in res.stdout
+
+
+def test_an_unknown_scenario_is_one_line_and_exit_status_2(tmp_path):
+    res = _easdst("navigate", "run", "--scenario", "nope", "-o", str(tmp_path), cwd=tmp_path)
+    assert res.returncode == 2
+    assert "unknown scenario" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_quick_study_runs_in_process_into_sqlite(tmp_path):
+    cfg = load_config(ROOT / "bench" / "navigation-quick.toml")
+    cfg["methods"] = ["qlearning", "exact"]  # PPO has its own rl-marked test
+    cfg["workers"] = 1
+    db = run_study(cfg, tmp_path, cache_dir=tmp_path / "cache")
+    rows = read_runs(db)
+    assert len(rows) == len(tasks_of(cfg)) == 8
+    text = write_report(rows, tmp_path).read_text()
+    assert text.count("\n| qlearning | EH |") == 2
