@@ -54,7 +54,7 @@ def test_published_schema_is_up_to_date():
 
 def test_shipped_instances_validate_against_published_schema():
     schema = json.loads(SCHEMA_PATH.read_text())
-    files = sorted((ROOT / "instances").rglob("*.json"))
+    files = [f for f in sorted((ROOT / "instances").rglob("*.json")) if "optima" not in f.parts]
     assert len(files) >= 10
     for f in files:
         jsonschema.validate(json.loads(f.read_text()), schema)

@@ -1,9 +1,121 @@
-"""CLI commands (owner fills in; see easdst.cli)."""
+"""``easdst bench`` and ``easdst report`` (SPEC section 10; code in :mod:`easdst.bench`).
+
+Shaped after PyVRP's benchmark CLI: one command solves a whole grid in parallel and prints one
+table. ``bench`` writes a SQLite store (default ``results/<config name>/results.sqlite``);
+``report`` writes Markdown, HTML, CSV, LaTeX and PNG beside it and prints the ORE/ARE/WRE table.
+"""
 
 from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
 
 import typer
 
 
+def _command_line() -> str:
+    args = [Path(sys.argv[0]).name if sys.argv else "easdst", *sys.argv[1:]]
+    if args and args[0] not in ("easdst",):
+        args[0] = "easdst"
+    return " ".join(shlex.quote(a) for a in args)
+
+
+def bench(
+    config: Path = typer.Argument(..., help="Benchmark config (TOML), e.g. bench/quick.toml."),
+    output: Path | None = typer.Option(
+        None,
+        "-o",
+        "--output",
+        help="Results store (SQLite); default results/<name>/results.sqlite.",
+    ),
+    resume: bool = typer.Option(False, "--resume", help="Continue a store, skipping stored runs."),
+    scheduler: str | None = typer.Option(
+        None, "--scheduler", help="Address of an existing Dask scheduler (tcp://host:8786)."
+    ),
+    workers: int | None = typer.Option(
+        None,
+        "--workers",
+        help="1: in-process; N: local Dask cluster of N processes (default: cores).",
+    ),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+) -> None:
+    """Run a benchmark grid: references first, then every run as an independent task."""
+    from rich.console import Console
+
+    from easdst.bench import load_config, run_benchmark
+    from easdst.bench.progress import BenchProgress
+
+    cfg = load_config(config)
+    store = output or Path("results") / cfg.name / "results.sqlite"
+    console = Console(stderr=True)
+    progress = None if quiet else BenchProgress(console)
+    if progress is not None:
+        with progress:
+            summary = run_benchmark(
+                cfg,
+                store,
+                resume=resume,
+                scheduler=scheduler,
+                workers=workers,
+                command=_command_line(),
+                progress=progress,
+            )
+    else:
+        summary = run_benchmark(
+            cfg,
+            store,
+            resume=resume,
+            scheduler=scheduler,
+            workers=workers,
+            command=_command_line(),
+        )
+    typer.echo(
+        f"{summary.store}: {summary.planned} runs planned, {summary.skipped} already stored, "
+        f"{summary.completed} run now ({summary.infeasible} without schedule, "
+        f"{summary.errors} errors), {summary.references} references, {summary.wall_s:.1f} s"
+    )
+    for msg in summary.error_messages[:10]:
+        typer.echo(f"  error: {msg}", err=True)
+    if not quiet:
+        from easdst.bench.report import build_report
+
+        _print_table(build_report(summary.store))
+    typer.echo(f"next: easdst report {shlex.quote(str(summary.store))}")
+
+
+def report(
+    results: Path = typer.Argument(..., help="Results store written by `easdst bench`."),
+    output: Path | None = typer.Option(
+        None, "-o", "--output", help="Report folder (default: beside the store)."
+    ),
+) -> None:
+    """Markdown and HTML report: ORE/ARE/WRE tables, figures, solver comparison."""
+    from easdst.bench.report import write_report
+
+    out, rep = write_report(results, output)
+    _print_table(rep)
+    typer.echo(f"report: {out / 'report.md'} and {out / 'report.html'}")
+
+
+def _print_table(rep: Any) -> None:
+    """One table, PyVRP style: a row per point with ORE, ARE, WRE, gap and time."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from easdst.bench.report import _fmt, console_summary
+
+    table = console_summary(rep)
+    rt = Table(title=f"{rep.meta.get('name', '')}: relative errors (%) against the true reference")
+    for col in table.columns:
+        rt.add_column(str(col), justify="right")
+    for row in table.itertuples(index=False):
+        rt.add_row(*(_fmt(v) for v in row))
+    Console(width=160).print(rt)
+
+
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the app."""
+    """Add ``bench`` and ``report`` to the app."""
+    app.command("bench")(bench)
+    app.command("report")(report)

@@ -1,0 +1,397 @@
+"""Running a benchmark: build the instances, compute the references, run the grid, store rows.
+
+:func:`run_benchmark` is what ``easdst bench`` calls. Steps:
+
+1. build every instance of the config (generate + compile, or load) in this process and record
+   its digest in the store (a resumed store refuses an instance whose data changed);
+2. compute the reference of each (instance, variant) not yet stored (:mod:`.reference`), as
+   tasks on the executor, unless ``[reference] known`` holds an optimum proven on the same
+   compiled data;
+3. run every pending run (``--resume`` skips stored keys) as an independent task; each result
+   is checked against a proven optimum (:func:`.reference.check_run_against_reference`) and
+   written as one row, in one transaction, the moment it arrives.
+
+Executors (:mod:`.executor`): in-process for ``--workers 1``; otherwise a Dask
+``LocalCluster`` of single-threaded worker processes, or an existing cluster by
+``--scheduler ADDRESS``. Seeds come from the run keys (:func:`.config.run_seed`), so the numbers
+do not depend on the executor or the number of workers, unless a wall-clock time limit binds.
+Every solver call goes through :func:`easdst.solvers.solve`, which verifies the schedule.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+import traceback
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from easdst.bench.config import BenchConfig, InstanceSpec, RunSpec, energy_label
+from easdst.bench.executor import Executor, make_executor
+from easdst.bench.reference import (
+    check_run_against_reference,
+    compute_reference,
+    known_reference,
+    load_known,
+)
+from easdst.bench.store import ReferenceRow, ResultStore, RunRow, finite_or_none
+from easdst.compiled import CompiledInstance
+from easdst.errors import EasdstError
+from easdst.result import Result, Variant
+
+
+@dataclass
+class BenchSummary:
+    """What a benchmark call did: counts of runs planned, already stored, run now, failed."""
+
+    store: Path
+    planned: int = 0
+    skipped: int = 0
+    completed: int = 0
+    errors: int = 0
+    infeasible: int = 0
+    references: int = 0
+    wall_s: float = 0.0
+    error_messages: list[str] = field(default_factory=list)
+
+
+# ----------------------------------------------------------------------------- instances
+def build_instance(spec: InstanceSpec) -> CompiledInstance:
+    """The compiled instance of one grid entry (SPEC section 2)."""
+    opts = dict(spec.options)
+    if spec.kind == "synthetic":
+        from easdst.compiled import synthetic
+
+        return synthetic(**opts).replace(name=spec.id)
+    if spec.kind == "file":
+        return _load_instance_file(Path(opts["path"]))
+    from easdst.compile import compile_instance
+    from easdst.generate import generate
+
+    preset = opts.pop("preset")
+    kwargs = {k: v for k, v in opts.items() if v is not None}
+    instance = generate(preset, **kwargs)
+    return compile_instance(instance)
+
+
+def _load_instance_file(path: Path) -> CompiledInstance:
+    """A physical instance file, or a compiled one (``easdst compile --json``)."""
+    from easdst.compile import load_compiled
+
+    return load_compiled(path)
+
+
+def instance_info(spec: InstanceSpec, compiled: CompiledInstance) -> dict[str, Any]:
+    return {
+        "name": compiled.name,
+        "n_robots": compiled.n_robots,
+        "n_tasks": compiled.n_tasks,
+        "n_orders": compiled.n_orders,
+        "digest": compiled.digest(),
+        "kind": spec.kind,
+        "options": spec.options,
+    }
+
+
+# ----------------------------------------------------------------------------- tasks
+def _single_threaded() -> None:
+    """Keep numba to one thread in this (worker) process (2-core machine, many workers)."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    if "numba" in sys.modules:
+        try:
+            import numba
+
+            numba.set_num_threads(1)
+        except Exception:  # noqa: BLE001 - best effort; the env var covers new processes
+            pass
+
+
+def reference_task(
+    compiled: CompiledInstance, instance: str, variant: Variant, policy: Any
+) -> ReferenceRow:
+    """One reference computation (runs on a worker); a solver failure is stored, not raised."""
+    from easdst.solvers import ScheduleBug
+
+    _single_threaded()
+    try:
+        return compute_reference(compiled, instance, variant, policy)
+    except ScheduleBug:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the report shows it; best known is used instead
+        message = exc.one_line() if isinstance(exc, EasdstError) else f"{type(exc).__name__}: {exc}"
+        return ReferenceRow(
+            instance,
+            variant.label(),
+            energy_label(variant),
+            policy.solver,
+            "error",
+            params=dict(policy.params),
+            message=message,
+        )
+
+
+def run_task(compiled: CompiledInstance, spec: RunSpec, config_hash: str) -> RunRow:
+    """One heuristic (or exact) run (runs on a worker). A ScheduleBug propagates: it is a bug."""
+    from easdst.solvers import ScheduleBug, solve
+
+    _single_threaded()
+    alg = spec.algorithm
+    try:
+        result = solve(
+            compiled,
+            alg.solver,
+            spec.variant,
+            time_limit=alg.time_limit,
+            seed=spec.seed,
+            params=dict(alg.params),
+        )
+    except ScheduleBug:
+        raise
+    except EasdstError as exc:
+        return _error_row(spec, config_hash, exc.one_line())
+    except Exception as exc:  # noqa: BLE001 - stored as an error row, shown by the report
+        tail = "".join(traceback.format_exception(exc)[-3:])
+        return _error_row(spec, config_hash, f"{type(exc).__name__}: {exc}\n{tail}")
+    return result_row(spec, config_hash, result)
+
+
+def _base_row(spec: RunSpec, config_hash: str, status: str) -> RunRow:
+    alg = spec.algorithm
+    return RunRow(
+        key=spec.key,
+        config_hash=config_hash,
+        instance=spec.instance,
+        algorithm=alg.name,
+        solver=alg.solver,
+        setting=alg.setting,
+        params=dict(alg.params),
+        variant=spec.variant.label(),
+        energy=energy_label(spec.variant),
+        run=spec.run,
+        seed=spec.seed,
+        status=status,
+        worker=platform.node() + f":{os.getpid()}",
+    )
+
+
+def _error_row(spec: RunSpec, config_hash: str, message: str) -> RunRow:
+    row = _base_row(spec, config_hash, "error")
+    row.message = message[-2000:]
+    return row
+
+
+def result_row(spec: RunSpec, config_hash: str, result: Result) -> RunRow:
+    """The stored row of one solver result (objective only when a schedule was found)."""
+    stats = result.stats or {}
+    row = _base_row(spec, config_hash, result.status)
+    feasible = result.feasible and result.objective is not None
+    row.objective = finite_or_none(result.objective) if feasible else None
+    row.bound = finite_or_none(result.bound)
+    row.runtime_s = float(result.runtime_s)
+    row.message = result.message
+    planned = stats.get("planned_makespan")
+    row.planned_makespan = finite_or_none(planned if planned is not None else row.objective)
+    executed = stats.get("executed_makespan")
+    if executed is None and spec.variant.aware and feasible:
+        executed = row.objective  # an EA plan is energy-feasible: it executes as planned
+    row.executed_makespan = finite_or_none(executed)
+    failures = stats.get("failures")
+    row.failures = int(failures) if failures is not None else (0 if feasible else None)
+    row.evaluations = _opt_int(stats.get("evaluations"))
+    row.iterations = _opt_int(stats.get("iterations"))
+    history = {
+        k: list(stats[f"history_{k}"]) for k in ("best", "mean") if stats.get(f"history_{k}")
+    }
+    row.history = history or None
+    row.incumbents = incumbent_trace(stats)
+    if result.schedule is not None:
+        row.verified = 1 if stats.get("verified") else 0
+    return row
+
+
+def incumbent_trace(stats: dict[str, Any]) -> list[list[float]] | None:
+    """``[[seconds, objective], ...]`` of improving incumbents, if the solver recorded them.
+
+    Read from ``stats["incumbents"]`` (exact solvers' solution callbacks), else from a
+    heuristic's ``history_time`` (seconds at each iteration) next to ``history_best``.
+    """
+    trace = stats.get("incumbents") or stats.get("incumbent_trace")
+    if not trace and stats.get("history_time") and stats.get("history_best"):
+        trace = list(zip(stats["history_time"], stats["history_best"], strict=False))
+    if not trace:
+        return None
+    out = [[float(t), float(v)] for t, v in trace if v is not None and math.isfinite(float(v))]
+    return out or None
+
+
+def _opt_int(value: Any) -> int | None:
+    return None if value is None else int(value)
+
+
+# ----------------------------------------------------------------------------- driver
+def run_benchmark(
+    config: BenchConfig,
+    store_path: str | Path,
+    *,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    command: str = "",
+    progress: Any = None,
+) -> BenchSummary:
+    """Run (or resume) a benchmark config into the SQLite store at ``store_path``.
+
+    Parameters
+    ----------
+    config
+        The parsed config (:func:`easdst.bench.config.load_config`).
+    store_path
+        The results store (created; with ``resume`` an existing one is continued).
+    resume
+        Continue a store made by the same config, skipping the runs it holds.
+    scheduler
+        Address of an existing Dask scheduler (``tcp://host:8786``); None: a local cluster.
+    workers
+        1: run in this process; N > 1: a local cluster of N single-threaded processes; None:
+        one worker per CPU core.
+    command
+        The command line, recorded in the store (the report's README quotes it).
+    progress
+        A :class:`easdst.bench.progress.BenchProgress` (or None for silence).
+    """
+    from time import perf_counter
+
+    t0 = perf_counter()
+    meta = _meta(config, command)
+    opener = ResultStore.resume if resume else ResultStore.create
+    store = opener(store_path, config.digest(), meta)
+    summary = BenchSummary(Path(store_path))
+    try:
+        compiled = _build_instances(config, store, progress)
+        runs = config.runs()
+        summary.planned = len(runs)
+        store.set_meta({"planned_runs": str(len(runs))})
+        done = store.done_keys()
+        pending = [r for r in runs if r.key not in done]
+        summary.skipped = len(runs) - len(pending)
+        refs_todo = _missing_references(config, store)
+        if not pending and not refs_todo:
+            return summary
+        with make_executor(workers=workers, scheduler=scheduler) as ex:
+            shared = {k: ex.share(v) for k, v in compiled.items()}
+            _run_references(ex, config, store, compiled, shared, refs_todo, summary, progress)
+            _run_runs(ex, config, store, shared, pending, summary, progress)
+    finally:
+        summary.wall_s = perf_counter() - t0
+        store.set_meta({"last_wall_s": f"{summary.wall_s:.1f}"})
+        store.close()
+    return summary
+
+
+def _meta(config: BenchConfig, command: str) -> dict[str, str]:
+    import easdst
+
+    return {
+        "name": config.name,
+        "description": config.description,
+        "config_path": str(config.source or ""),
+        "config_text": config.text,
+        "config_normalised": json.dumps(config.normalised(), sort_keys=True, default=str),
+        "command": command,
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "easdst_version": getattr(easdst, "__version__", "?"),
+        "python": platform.python_version(),
+        "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cpus",
+    }
+
+
+def _build_instances(
+    config: BenchConfig, store: ResultStore, progress: Any
+) -> dict[str, CompiledInstance]:
+    out: dict[str, CompiledInstance] = {}
+    if progress is not None:
+        progress.start_phase("instances", len(config.instances))
+    for spec in config.instances:
+        ci = build_instance(spec)
+        store.put_instance(spec.id, instance_info(spec, ci))
+        out[spec.id] = ci
+        if progress is not None:
+            progress.advance("instances")
+    return out
+
+
+def _missing_references(config: BenchConfig, store: ResultStore) -> list[tuple[str, Variant]]:
+    have = {k for k, ref in store.references().items() if ref.status != "error"}
+    return [
+        (inst.id, v)
+        for inst in config.instances
+        for v in config.variants()
+        if (inst.id, v.label()) not in have
+    ]
+
+
+def _run_references(
+    ex: Executor,
+    config: BenchConfig,
+    store: ResultStore,
+    compiled: dict[str, CompiledInstance],
+    shared: dict[str, Any],
+    todo: list[tuple[str, Variant]],
+    summary: BenchSummary,
+    progress: Any,
+) -> None:
+    if progress is not None:
+        progress.start_phase("references", len(todo))
+    known = load_known(config.reference.known)
+    handles = []
+    for inst, variant in todo:
+        ref = known_reference(known, compiled[inst], inst, variant, config.reference.known or "")
+        if ref is not None:
+            store.put_reference(ref)
+            summary.references += 1
+            if progress is not None:
+                progress.advance("references")
+            continue
+        handles.append(ex.submit(reference_task, shared[inst], inst, variant, config.reference))
+    for ref in ex.as_completed(handles):
+        store.put_reference(ref)
+        summary.references += 1
+        if ref.status == "error":
+            summary.error_messages.append(f"reference {ref.instance} {ref.variant}: {ref.message}")
+        if progress is not None:
+            progress.advance("references")
+
+
+def _run_runs(
+    ex: Executor,
+    config: BenchConfig,
+    store: ResultStore,
+    shared: dict[str, Any],
+    pending: list[RunSpec],
+    summary: BenchSummary,
+    progress: Any,
+) -> None:
+    refs = store.references()
+    digest = config.digest()
+    if progress is not None:
+        progress.start_phase("runs", summary.planned, done=summary.skipped)
+    handles = [ex.submit(run_task, shared[r.instance], r, digest) for r in pending]
+    for row in ex.as_completed(handles):
+        check_run_against_reference(refs.get((row.instance, row.variant)), row.objective, row.key)
+        if row.energy == "EA":  # EU is a relaxation of EA (SPEC section 4): its bound holds too
+            eu = f"{row.variant.split('/')[0]}/EU"
+            check_run_against_reference(refs.get((row.instance, eu)), row.objective, row.key)
+        store.put_run(row)
+        summary.completed += 1
+        if row.status == "error":
+            summary.errors += 1
+            summary.error_messages.append(f"{row.key}: {(row.message or '').splitlines()[0]}")
+        elif row.objective is None:
+            summary.infeasible += 1
+        if progress is not None:
+            progress.advance("runs", failed=row.objective is None)
