@@ -52,14 +52,13 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     except SystemExit:
         raise
-    except Exception as exc:  # click usage errors etc.
-        import click
-
-        if isinstance(exc, click.exceptions.Abort):
+    except Exception as exc:  # click usage errors (typer vendors click as typer._click)
+        names = {cls.__name__ for cls in type(exc).__mro__}
+        if "Abort" in names:
             typer.echo("aborted", err=True)
             sys.exit(130)
-        if isinstance(exc, click.ClickException):
-            typer.echo(f"error: {exc.format_message()}", err=True)
+        if "ClickException" in names and hasattr(exc, "format_message"):
+            typer.echo(f"error: {exc.format_message()} (see easdst --help)", err=True)
             sys.exit(2)
         raise
 

@@ -157,6 +157,116 @@ plt.tight_layout()
 plt.show()"""),
 ]
 
+NB03 = [
+    ("md", """# 03 · Reproducing the study, against true references
+
+This notebook reads the committed benchmark stores under `results/` (each folder's README says
+the exact command that made it) and redraws the source's Tables 2–3 and Fig 14–18. Each table
+shows three things side by side:
+
+* **source**: the numbers the study printed (GA's best of 25 runs as the reference, noisy fitness);
+* **paper mode**: the same definition on our runs (GA's best as the reference);
+* **true**: against the best available reference — CP-SAT's proven optimum, else the best known
+  schedule with CP-SAT's bound (SPEC section 7).
+
+Eq 32–34 take absolute values, so in paper mode a heuristic that *beats* GA's best counts as
+error: paper mode cannot rank algorithms, the true reference can."""),
+    ("code", """import os
+from pathlib import Path
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from easdst.bench.report import build_report
+from easdst.paper import CLAIMS, source_table
+
+QUICK = os.environ.get("EASDST_NB_QUICK") == "1"
+ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
+STORES = {name: ROOT / "results" / name / "results.sqlite"
+          for name in ("paper-scenario-a", "paper-scenario-b", "paper-validation", "exact-small")}
+reports = {name: build_report(p) for name, p in STORES.items() if p.exists()}
+for name, p in STORES.items():
+    print(f"{name:18s}", "loaded" if name in reports else f"missing ({p} not committed yet)",
+          f"{len(reports[name].runs)} runs" if name in reports else "")"""),
+    ("md", """## Tables 2 and 3: Scenario A, EA, S = 100 and S = 1000"""),
+    ("code", """def side_by_side(rep, population):
+    key = f"S={population} EA"
+    if key not in rep.layouts:
+        return None
+    ours = rep.layouts[key].set_index("M")
+    src = source_table(population).add_prefix("source ")
+    cols = [c for c in ours.columns if c.startswith(("true", "paper")) and c.split()[-1] in ("ORE", "ARE", "WRE")]
+    return ours[cols].join(src, how="left").round(1)
+
+if "paper-scenario-a" in reports:
+    for S in (100, 1000):
+        t = side_by_side(reports["paper-scenario-a"], S)
+        if t is not None:
+            print(f"S = {S}")
+            display(t)"""),
+    ("md", """## Fig 14 and 17: EA against EU, executed completion time
+
+EU plans are executed with the reactive rule (below 10 % of E_max before a task: charge to
+full at the nearest charger); both are compared on executed schedules, as in the source."""),
+    ("code", """def executed_over(rep, x, group=None):
+    runs = rep.runs
+    runs = runs[runs["executed_makespan"].notna()]
+    if group is not None:
+        runs = runs[runs["group"] == group]
+    return (runs.groupby([x, "algorithm", "energy"])["executed_makespan"].mean() / 10).unstack(["algorithm", "energy"])
+
+def plot_lines(table, xlabel, ylabel, title):
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for (alg, energy), col in table.items():
+        ax.plot(table.index, col, ("-" if energy == "EA" else "--"), marker="o", ms=3, label=f"{alg} {energy}")
+    ax.set_xlabel(xlabel); ax.set_ylabel(ylabel); ax.set_title(title); ax.legend(fontsize=7, ncol=2)
+    plt.show()
+
+if "paper-scenario-a" in reports:
+    plot_lines(executed_over(reports["paper-scenario-a"], "n_tasks", "S=100"), "tasks M", "executed makespan (s)", "Fig 14: Scenario A, S = 100")
+if "paper-scenario-b" in reports:
+    plot_lines(executed_over(reports["paper-scenario-b"], "n_robots"), "robots N", "executed makespan (s)", "Fig 17: Scenario B, M = 100")"""),
+    ("md", """## Fig 15, 16 and 18: simulation (run) time"""),
+    ("code", """def runtime_over(rep, x, group=None):
+    runs = rep.runs if group is None else rep.runs[rep.runs["group"] == group]
+    return runs.groupby([x, "algorithm", "energy"])["runtime_s"].mean().unstack(["algorithm", "energy"])
+
+if "paper-scenario-a" in reports:
+    for i, S in ((15, 100), (16, 1000)):
+        plot_lines(runtime_over(reports["paper-scenario-a"], "n_tasks", f"S={S}"), "tasks M", "wall time per run (s)", f"Fig {i}: Scenario A, S = {S}")
+if "paper-scenario-b" in reports:
+    plot_lines(runtime_over(reports["paper-scenario-b"], "n_robots"), "robots N", "wall time per run (s)", "Fig 18: Scenario B")"""),
+    ("md", """## The study's claims, checked"""),
+    ("code", """rows = []
+if "paper-scenario-a" in reports:
+    rep = reports["paper-scenario-a"]
+    runs = rep.runs[rep.runs["executed_makespan"].notna()]
+    pt = runs.groupby(["group", "n_tasks", "algorithm", "energy"])["executed_makespan"].mean().unstack("energy")
+    gain = 100 * (pt["EU"] - pt["EA"]) / pt["EU"]
+    rows.append(("ea_gain", f"mean {gain.mean():.1f} %, range {gain.min():.1f} to {gain.max():.1f} % over (S, M, algorithm)"))
+    tt = rep.true_table[rep.true_table["energy"] == "EA"]
+    are = tt.groupby(["group", "algorithm"])["ARE"].mean().unstack("algorithm").round(2)
+    best = {g: are.loc[g].idxmin() for g in are.index}
+    rows.append(("ga_best", f"lowest mean ARE (true reference): {best}; {are.to_dict('index')}"))
+    rt = rep.runs.groupby(["group", "algorithm"])["runtime_s"].mean().unstack("algorithm").round(4)
+    fastest = {g: rt.loc[g].idxmin() for g in rt.index}
+    rows.append(("apso_fastest", f"fastest mean run: {fastest}; seconds {rt.to_dict('index')}"))
+claims = pd.DataFrame([(CLAIMS[k], v) for k, v in rows], columns=["the study says", "we measure"])
+claims"""),
+    ("md", """## The KPI: success of collaborative execution under noise
+
+The greedy plan of the validation case, executed as a Monte Carlo with the source's noise
+(static power spread, 5.7 % actuation error, congestion)."""),
+    ("code", """from easdst.compile import load_compiled
+from easdst.simulate import Noise, simulate
+from easdst.solvers import solve
+
+ci = load_compiled(ROOT / "instances" / "paper" / "validation.json")
+plan = solve(ci, "greedy")
+rep = simulate(ci, plan, trials=50 if QUICK else 1000, noise=Noise.named("paper"), seed=0)
+print(f"success rate {100 * rep.success_rate:.1f} % over {rep.trials} trials; depletions {rep.depletions}; deadline-miss trials {rep.deadline_miss_trials}")
+pd.DataFrame({label: cells for label, cells in rep.table()}, index=rep.columns).T"""),
+]
+
 
 def build(cells: list[tuple[str, str]]) -> nbformat.NotebookNode:
     nb = new_notebook()
@@ -166,7 +276,11 @@ def build(cells: list[tuple[str, str]]) -> nbformat.NotebookNode:
 
 
 def main() -> None:
-    for name, cells in (("01-instance.ipynb", NB01), ("02-heuristics-vs-exact.ipynb", NB02)):
+    for name, cells in (
+        ("01-instance.ipynb", NB01),
+        ("02-heuristics-vs-exact.ipynb", NB02),
+        ("03-paper-reproduction.ipynb", NB03),
+    ):
         nbformat.write(build(cells), HERE / name)
 
 

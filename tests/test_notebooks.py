@@ -33,5 +33,9 @@ def test_notebook_executes_without_error(path, monkeypatch):
 
 def test_there_are_three_notebooks():
     names = {p.name for p in NOTEBOOKS}
-    assert {"01-instance.ipynb", "02-heuristics-vs-exact.ipynb"} <= names
+    assert {
+        "01-instance.ipynb",
+        "02-heuristics-vs-exact.ipynb",
+        "03-paper-reproduction.ipynb",
+    } <= names
     assert os.path.exists(Path(__file__).parents[1] / "notebooks" / "build.py")

@@ -88,7 +88,7 @@ def solve_cmd(
     solver: str = typer.Option(
         ..., "--solver", help="cpsat, milp[:backend], brute, greedy, apso, pso, ga"
     ),
-    output: Path = typer.Option(..., "-o", "--output", help="Result JSON to write"),
+    output: Path | None = typer.Option(None, "-o", "--output", help="Result JSON to write"),
     sequence: str = typer.Option("fixed", "--sequence", help="fixed or free"),
     charging: str = typer.Option("full", "--charging", help="full or partial"),
     energy: str = typer.Option("aware", "--energy", help="aware (EA) or unaware (EU)"),
@@ -127,11 +127,13 @@ def solve_cmd(
             params=params,
             warm_start=hint,
         )
-    result.save(output)
+    if output is not None:
+        result.save(output)
     _print(_summary_table(result))
     if result.message:
         _out.print(result.message)
-    _out.print(f"wrote {output}")
+    if output is not None:
+        _out.print(f"wrote {output}")
 
 
 def _load_pair(file: Path, solution: Path) -> tuple[Any, Any]:
