@@ -1,0 +1,62 @@
+"""Lower bounds of formulation.bounds are valid: never above a proven optimum."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from easdst.compiled import synthetic
+from easdst.result import Variant
+from easdst.solvers import solve
+from formulation.bounds import (
+    charger_bound,
+    lower_bound,
+    shortest_times,
+    single_task_bound,
+    work_bound,
+)
+
+VARIANTS = [
+    Variant("fixed", "full"),
+    Variant("free", "partial"),
+    Variant("fixed", "full", "unaware"),
+    Variant("free", "full", "unaware"),
+]
+
+
+def test_shortest_times_obey_the_triangle_inequality_and_never_exceed_a_leg() -> None:
+    ci = synthetic(seed=3, robots=2, tasks=5)
+    dist = shortest_times(ci)
+    assert (dist <= ci.leg_time).all()
+    n = ci.n_nodes
+    for k in range(n):
+        assert (dist <= dist[:, [k]] + dist[[k], :]).all()
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("variant", VARIANTS, ids=lambda v: v.label())
+def test_lower_bound_never_exceeds_the_proven_optimum(seed: int, variant: Variant) -> None:
+    ci = synthetic(seed=seed, robots=1 + seed % 3, tasks=5, capacity=1, battery=0.1 + 0.05 * seed)
+    res = solve(ci, "cpsat", variant, time_limit=20)
+    assert res.status == "optimal" and res.objective is not None
+    assert single_task_bound(ci) <= res.objective
+    assert work_bound(ci, variant) <= res.objective
+    assert charger_bound(ci, variant) <= res.objective
+    assert lower_bound(ci, variant) <= res.objective
+
+
+def test_work_bound_counts_forced_charging() -> None:
+    ci = synthetic(seed=0, robots=2, tasks=5, battery=0.1)
+    empty = ci.replace(e0=np.zeros(ci.n_robots, dtype=np.int64))
+    ea, eu = Variant("fixed", "full"), Variant("fixed", "full", "unaware")
+    # with empty batteries all energy must be charged, so the EA bound grows; EU ignores energy
+    assert work_bound(empty, ea) > work_bound(ci, ea)
+    assert work_bound(empty, eu) == work_bound(ci, eu)
+
+
+def test_charger_bound_grows_when_the_fleet_must_charge_more() -> None:
+    ci = synthetic(seed=0, robots=2, tasks=5, battery=0.1)
+    empty = ci.replace(e0=np.zeros(ci.n_robots, dtype=np.int64))
+    ea = Variant("fixed", "full")
+    assert charger_bound(empty, ea) > charger_bound(ci, ea) >= 0
+    assert charger_bound(empty, Variant("fixed", "full", "unaware")) == 0
