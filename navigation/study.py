@@ -22,7 +22,6 @@ Outputs in the output directory: ``runs.sqlite`` (one row per run), ``qtables/*.
 
 from __future__ import annotations
 
-import logging
 import time
 import tomllib
 from pathlib import Path
@@ -97,6 +96,11 @@ def tasks_of(config: dict) -> list[dict]:
     return tasks
 
 
+def _run_task(task: dict, common: dict) -> tuple[dict, dict]:
+    """One run on a worker (the benchmark's executor: in-process or Dask)."""
+    return task, run_one(**task, **common)
+
+
 def run_study(config: dict, out: Path, cache_dir: Path | None = None, progress=None) -> Path:
     """Run every task of ``config`` and write rows to ``out/runs.sqlite``; returns its path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -109,31 +113,15 @@ def run_study(config: dict, out: Path, cache_dir: Path | None = None, progress=N
     }
     done = 0
     t0 = time.perf_counter()
-    if config["workers"] <= 1:
-        for task in tasks:
-            write_run(con, run_one(**task, **common))
+    from easdst.bench.executor import make_executor
+
+    with make_executor(workers=config["workers"], scheduler=config.get("scheduler")) as ex:
+        handles = [ex.submit(_run_task, task, common) for task in tasks]
+        for task, row in ex.as_completed(handles):
+            write_run(con, row)
             done += 1
             if progress:
                 progress(done, len(tasks), task)
-    else:
-        from distributed import Client, LocalCluster, as_completed
-
-        with (
-            LocalCluster(
-                n_workers=config["workers"],
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            ) as cluster,
-            Client(cluster) as client,
-        ):
-            futures = {client.submit(run_one, **task, **common, pure=False): task for task in tasks}
-            for future in as_completed(futures):
-                write_run(con, future.result())
-                done += 1
-                if progress:
-                    progress(done, len(tasks), futures[future])
     con.close()
     (out / "wall_time.txt").write_text(f"{time.perf_counter() - t0:.1f} s for {len(tasks)} runs\n")
     return db

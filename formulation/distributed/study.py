@@ -263,25 +263,18 @@ def _ref_key(case: dict) -> str:
 
 
 def _map(fn: Callable, items: list, args: Iterable, workers: int, on_done: Callable) -> None:
-    """Apply ``fn(item, arg)``; report each result as it finishes (in-process or Dask)."""
-    args = list(args)
-    if workers <= 1:
-        for item, arg in zip(items, args, strict=True):
-            on_done(fn(item, *arg))
-        return
-    from distributed import Client, LocalCluster, as_completed
+    """Apply ``fn(item, *arg)``; report each result as it finishes.
 
-    with (
-        LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        futures = [
-            client.submit(fn, item, *arg, pure=False) for item, arg in zip(items, args, strict=True)
-        ]
-        for fut in as_completed(futures):
-            on_done(fut.result())
+    Runs on the main benchmark's executor (:func:`easdst.bench.executor.make_executor`):
+    in-process for ``workers <= 1``, else a local Dask cluster of single-threaded workers.
+    """
+    from easdst.bench.executor import make_executor
+
+    args = list(args)
+    with make_executor(workers=max(workers, 1)) as ex:
+        handles = [ex.submit(fn, item, *arg) for item, arg in zip(items, args, strict=True)]
+        for result in ex.as_completed(handles):
+            on_done(result)
 
 
 def run_study(
