@@ -86,7 +86,14 @@ def simulation_time(df: pd.DataFrame, group: str, out: Path) -> Path | None:
 
 
 def convergence(df: pd.DataFrame, group: str, out: Path) -> Path | None:
-    """Mean best-so-far makespan (s) per iteration on the largest size of the group."""
+    """Mean best-so-far makespan (s) per iteration on the largest size of the group.
+
+    Histories are on the decoder's penalty scale: an infeasible incumbent scores at least
+    ``compiled.horizon()``, far above any feasible makespan. Values above three times the
+    instance's reference are such penalties and are not drawn; each point is the mean over the
+    runs whose incumbent is feasible at that iteration (so a curve starts where the first run
+    finds a feasible schedule).
+    """
     axis = size_axis(df)
     sub = df[(df["group"] == group) & df["history"].notna()]
     if sub.empty:
@@ -105,7 +112,11 @@ def convergence(df: pd.DataFrame, group: str, out: Path) -> Path | None:
         for i, c in enumerate(curves):
             padded[i, : len(c)] = c
             padded[i, len(c) :] = c[-1]
-        mean = np.nanmean(np.where(np.isfinite(padded), padded, np.nan), axis=0)
+        ref = float(runs["ref"].max()) if "ref" in runs and runs["ref"].notna().any() else np.inf
+        feasible = np.isfinite(padded) & (padded <= 3.0 * ref)
+        counts = feasible.sum(axis=0)
+        sums = np.where(feasible, padded, 0.0).sum(axis=0)
+        mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
         style = "-" if energy == "EA" else "--"
         color = f"C{names.index(alg) % 10}"
         ax.plot(np.arange(length), mean / 10.0, style, color=color, label=f"{alg}{energy}")
