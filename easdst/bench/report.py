@@ -327,6 +327,9 @@ def _write_readme(out: Path, store_path: Path, meta: dict[str, str]) -> None:
         f"on {meta.get('machine', '')}. See `report.md` (or `report.html`); every table is also "
         "in `tables/` as CSV and LaTeX.",
         "",
+        f"Wall time of the last `easdst bench` invocation on this store: "
+        f"{float(meta.get('last_wall_s', 'nan')):.0f} s (references included).",
+        "",
     ]
     readme.write_text("\n".join(text))
 
