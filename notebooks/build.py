@@ -184,6 +184,7 @@ ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
 STORES = {name: ROOT / "results" / name / "results.sqlite"
           for name in ("paper-scenario-a", "paper-scenario-b", "paper-validation", "exact-small")}
 reports = {name: build_report(p) for name, p in STORES.items() if p.exists()}
+reports = {name: rep for name, rep in reports.items() if not rep.runs.empty}
 for name, p in STORES.items():
     print(f"{name:18s}", "loaded" if name in reports else f"missing ({p} not committed yet)",
           f"{len(reports[name].runs)} runs" if name in reports else "")"""),
