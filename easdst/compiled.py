@@ -138,12 +138,20 @@ class CompiledInstance:
 
     # ------------------------------------------------------------- derived
     def leg_net(self) -> np.ndarray:
-        """Net energy drained on each empty leg (mJ, >= 0)."""
-        return self.leg_energy - self.leg_harvest
+        """Net energy drained on each empty leg (mJ, >= 0); computed once, read-only."""
+        return self._derived("leg_net", lambda: self.leg_energy - self.leg_harvest)
 
     def task_net(self) -> np.ndarray:
-        """Net energy drained by each task (mJ, >= 0)."""
-        return self.task_energy - self.task_harvest
+        """Net energy drained by each task (mJ, >= 0); computed once, read-only."""
+        return self._derived("task_net", lambda: self.task_energy - self.task_harvest)
+
+    def _derived(self, key: str, make: Any) -> np.ndarray:
+        cache = self.__dict__.setdefault("_cache", {})
+        if key not in cache:
+            arr = np.ascontiguousarray(make(), dtype=np.int64)
+            arr.setflags(write=False)
+            cache[key] = arr
+        return cache[key]
 
     def charge_time(self, charger: int, amount: int) -> int:
         """Deciseconds to charge ``amount`` mJ at ``charger`` (SPEC section 2)."""

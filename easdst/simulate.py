@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from easdst import constants as K
 from easdst.compiled import CompiledInstance
 from easdst.decoder.execute import (
     Actuals,
@@ -66,8 +67,8 @@ from easdst.decoder.execute import (
 from easdst.errors import EasdstError
 from easdst.result import Event, Result, RobotSchedule, Schedule, Variant
 
-STATIC_POWER_MEAN_W = 6.357
-STATIC_POWER_SD_W = 0.343
+STATIC_POWER_MEAN_W = K.STATIC_POWER_W  # the planning value (Eq 25), one place: constants.py
+STATIC_POWER_SD_W = K.STATIC_POWER_SD_W
 ACTUATION_MAPE = 0.057
 CONGESTION = 0.05
 
