@@ -456,6 +456,24 @@ class EasdstCpModel:
 
 
 # ---------------------------------------------------------------------- solve
+class _IncumbentTrace(cp_model.CpSolverSolutionCallback):
+    """Records ``[seconds since the solve call began, makespan]`` of every improving solution.
+
+    The benchmark's solver comparison reads it as ``stats["incumbents"]`` (time to reach 1 % of
+    the reference). Observing solutions does not change CP-SAT's search.
+    """
+
+    def __init__(self, offset: float) -> None:
+        super().__init__()
+        self.offset = offset
+        self.points: list[list[float]] = []
+
+    def on_solution_callback(self) -> None:
+        self.points.append(
+            [round(self.offset + self.wall_time, 4), int(round(self.objective_value))]
+        )
+
+
 def _solver(options: SolveOptions) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
     prm = solver.parameters
@@ -493,8 +511,10 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     if start_plan is not None:
         model.hint(start_plan)
     solver = _solver(options)
-    status = solver.solve(model.model)
+    trace = _IncumbentTrace(time.perf_counter() - t0)
+    status = solver.solve(model.model, trace)
     stats: dict[str, Any] = {
+        "incumbents": trace.points,
         "cp_status": solver.status_name(status),
         "horizon": horizon,
         "start": start_source,
@@ -523,6 +543,7 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     if result.schedule is None and start_plan is not None:
         result.schedule = plan_to_schedule(ci, start_plan)
         result.objective = start_plan.makespan(ci)
+        stats["incumbents"] = [[round(trace.offset, 4), result.objective]]
     proven = result.objective is not None and result.bound is not None
     if proven and result.bound >= result.objective:  # type: ignore[operator]
         result.bound = result.objective

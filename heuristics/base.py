@@ -17,7 +17,8 @@ Decisions (SPEC sections 5 and 8):
   (checked after each iteration). ``stats["stop_reason"]`` says which.
 * **History**: per iteration, the best value found so far (``history_best``) and the mean of
   the population's values (``history_mean``), both on the penalty scale (= makespan in ds when
-  feasible).
+  feasible), and the wall time in seconds at which each iteration closed (``history_time``:
+  the only load-dependent part of a result, read by the benchmark's solver comparison).
 * **EA / EU** (``options.variant.energy``): EA searches with the energy-aware decoder. EU
   searches with the energy-blind decoder; its plan is then executed with the reactive rule
   (:func:`easdst.decoder.execute_eu`). The returned Result has ``energy=unaware`` and the
@@ -198,6 +199,8 @@ class Context:
         self.n_robots = compiled.n_robots
         self.iteration = 0
         self.evaluations = 0
+        self.t0 = time.perf_counter()
+        self.history_time: list[float] = []
         self.best = Incumbent()
         self.history_best: list[float] = []
         self.history_mean: list[float] = []
@@ -235,6 +238,7 @@ class Context:
         self.iteration += 1
         self.history_best.append(float(self.best.penalty))
         self.history_mean.append(float(np.mean(population_penalty)))
+        self.history_time.append(round(time.perf_counter() - self.t0, 4))
 
     def progress(self) -> float:
         """Fraction of the iteration budget used, in [0, 1] (for schedules like APSO's sigma)."""
@@ -351,6 +355,7 @@ def build_result(
         "evaluations": ctx.evaluations,
         "history_best": ctx.history_best,
         "history_mean": ctx.history_mean,
+        "history_time": ctx.history_time,
         "planned_makespan": None,
         "executed_makespan": None,
         "failures": None,

@@ -31,7 +31,8 @@ def tight():
 
 def _json_without_runtime(result: Result) -> str:
     data = result.to_dict()
-    data.pop("runtime_s")
+    data.pop("runtime_s")  # wall-clock measurements are the only part allowed to differ
+    data["stats"].pop("history_time")
     return json.dumps(data, sort_keys=True, default=float)
 
 
