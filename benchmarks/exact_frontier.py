@@ -26,21 +26,11 @@ from typing import Any
 
 from easdst.compile import compile_instance, load_compiled
 from easdst.generate import generate
-from easdst.result import Result, Variant, write_atomic
+from easdst.result import ALL_VARIANTS, Result, Variant, write_atomic
 from easdst.solvers import solve
 
 FRONTIER_KNOBS: dict[str, Any] = {"battery_wh": 1.0, "full_charge_s": 300.0, "deadline_slack": 5.0}
-VARIANTS = {
-    v.label(): v
-    for v in (
-        Variant("fixed", "full"),
-        Variant("fixed", "partial"),
-        Variant("free", "full"),
-        Variant("free", "partial"),
-        Variant("fixed", "full", "unaware"),
-        Variant("free", "full", "unaware"),
-    )
-}
+VARIANTS = ALL_VARIANTS
 SCENARIO_A = Path(__file__).resolve().parent.parent / "instances" / "paper"
 
 

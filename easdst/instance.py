@@ -18,13 +18,13 @@ from __future__ import annotations
 import json
 import os
 import sys
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 from pydantic import ValidationError
 
 from easdst.errors import InfeasibleInstanceError, InstanceError
+from easdst.result import write_atomic
 from easdst.schema import Instance, Point, instance_json_schema
 
 SCHEMA_PATH = Path(__file__).parent / "data" / "instance.schema.json"
@@ -226,27 +226,7 @@ def dump_instance(inst: Instance) -> str:
 
 def save_instance(inst: Instance, path: str | os.PathLike[str]) -> None:
     """Write an instance atomically with deterministic bytes."""
-    _atomic_write(Path(path), dump_instance(inst))
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_atomic(Path(path), dump_instance(inst))
 
 
 def schema_text() -> str:
@@ -256,7 +236,7 @@ def schema_text() -> str:
 
 def write_schema(path: Path = SCHEMA_PATH) -> None:
     """Regenerate the published JSON Schema file."""
-    _atomic_write(path, schema_text())
+    write_atomic(path, schema_text())
 
 
 if __name__ == "__main__":  # pragma: no cover

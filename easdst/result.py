@@ -73,6 +73,20 @@ class Variant:
         return cls(**{k: data[k] for k in ("sequence", "charging", "energy") if k in data})
 
 
+#: The six variants every exact model offers (SPEC section 4), keyed by their label.
+ALL_VARIANTS: dict[str, Variant] = {
+    v.label(): v
+    for v in (
+        Variant("fixed", "full"),
+        Variant("fixed", "partial"),
+        Variant("free", "full"),
+        Variant("free", "partial"),
+        Variant("fixed", "full", "unaware"),
+        Variant("free", "full", "unaware"),
+    )
+}
+
+
 @dataclass
 class Event:
     """One event of a robot's timeline; times in ds, energies in mJ (SPEC section 6)."""
@@ -272,7 +286,7 @@ def write_atomic(path: Path, text: str) -> None:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a result file is an ordinary file
-        with os.fdopen(fd, "w") as fh:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
         os.replace(tmp, path)
     except BaseException:

@@ -24,20 +24,10 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import EasdstError
-from easdst.result import Result, Variant, write_atomic
+from easdst.result import ALL_VARIANTS, Result, Variant, write_atomic
 from easdst.solvers import solve
 
-VARIANTS: dict[str, Variant] = {
-    v.label(): v
-    for v in (
-        Variant("fixed", "full"),
-        Variant("fixed", "partial"),
-        Variant("free", "full"),
-        Variant("free", "partial"),
-        Variant("fixed", "full", "unaware"),
-        Variant("free", "full", "unaware"),
-    )
-}
+VARIANTS = ALL_VARIANTS
 SOLVERS = ("cpsat", "milp")
 
 
