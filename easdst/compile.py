@@ -129,6 +129,14 @@ def compile_instance(instance: Instance, *, file: str | None = None) -> Compiled
     return hit
 
 
+def load_feasible_instance(path: str | os.PathLike[str]) -> Instance:
+    """Read, validate and compile (cached) an instance file: every task doable from a full
+    battery, every point reachable; raise :class:`InstanceError` naming what is wrong."""
+    inst = load_instance(path)
+    compile_instance(inst, file=str(path))
+    return inst
+
+
 def load_compiled(path: str | os.PathLike[str]) -> CompiledInstance:
     """Load an instance file and compile it (cached).
 
@@ -147,7 +155,7 @@ def load_compiled(path: str | os.PathLike[str]) -> CompiledInstance:
             raise InstanceError(f"bad compiled instance ({exc})", file=file) from None
         except InstanceError as exc:
             raise InstanceError(exc.detail, file=file, field=exc.field, fix=exc.fix) from None
-    inst = load_instance(path, check_feasible=False)
+    inst = load_instance(path)
     return compile_instance(inst, file=file)
 
 

@@ -47,3 +47,7 @@ class SolverError(EasdstError):
 
 class InfeasibleInstanceError(EasdstError):
     """An instance in which some task cannot be completed even from a full battery."""
+
+
+class ScheduleBug(AssertionError):
+    """A solver returned a schedule that breaks a rule of SPEC section 4 (a bug to fix)."""

@@ -188,11 +188,12 @@ def instance_from_dict(data: object, file: str | None = None) -> Instance:
     return inst
 
 
-def load_instance(path: str | os.PathLike[str], *, check_feasible: bool = True) -> Instance:
+def load_instance(path: str | os.PathLike[str]) -> Instance:
     """Read and validate an instance file; raise :class:`InstanceError` naming what is wrong.
 
-    With ``check_feasible`` (default) the instance is also compiled (cached) to check that every
-    task can be done from a full battery and that every point of interest is reachable.
+    Schema and consistency only; :func:`easdst.compile.load_feasible_instance` also compiles it
+    (cached) to check that every task can be done from a full battery and that every point of
+    interest is reachable.
     """
     file = str(path)
     try:
@@ -210,12 +211,7 @@ def load_instance(path: str | os.PathLike[str], *, check_feasible: bool = True) 
             field=f"line {exc.lineno} column {exc.colno}",
             fix="fix the JSON syntax",
         ) from None
-    inst = instance_from_dict(data, file)
-    if check_feasible:
-        from easdst.compile import compile_instance
-
-        compile_instance(inst, file=file)
-    return inst
+    return instance_from_dict(data, file)
 
 
 def dump_instance(inst: Instance) -> str:

@@ -16,12 +16,15 @@ from __future__ import annotations
 import importlib
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 from easdst.compiled import CompiledInstance
-from easdst.errors import SolverError
+from easdst.errors import ScheduleBug, SolverError
+from easdst.options import SolveOptions
 from easdst.result import Result, Variant
+from easdst.verify import check_result
+
+__all__ = ["SOLVERS", "ScheduleBug", "SolveOptions", "get_solver", "solve", "split_name"]
 
 SOLVERS: dict[str, str] = {
     "cpsat": "formulation.cpsat:solve",
@@ -32,31 +35,6 @@ SOLVERS: dict[str, str] = {
     "pso": "heuristics.pso:solve",
     "ga": "heuristics.ga:solve",
 }
-
-
-class ScheduleBug(AssertionError):
-    """A solver returned a schedule that breaks a rule of SPEC section 4 (a bug to fix)."""
-
-
-@dataclass
-class SolveOptions:
-    """What every solver receives.
-
-    ``backend`` is the part after ``:`` in a name such as ``milp:gurobi``. ``params`` holds
-    solver-specific settings (population, iterations, ...). ``warm_start`` is a Result whose
-    schedule a solver may use as a hint. ``time_limit`` is in seconds (None: the solver's own
-    default). ``workers`` is the number of threads an exact solver may use.
-    """
-
-    variant: Variant = field(default_factory=Variant)
-    time_limit: float | None = None
-    seed: int = 0
-    workers: int = 1
-    backend: str | None = None
-    params: dict[str, Any] = field(default_factory=dict)
-    warm_start: Result | None = None
-    progress: bool = False
-    log: bool = False
 
 
 def split_name(name: str) -> tuple[str, str | None]:
@@ -90,8 +68,6 @@ def solve(
     check: bool = True,
 ) -> Result:
     """Solve ``compiled`` with the named solver and verify the schedule it returns."""
-    from easdst.verify import verify
-
     base, backend = split_name(solver)
     fn = get_solver(solver)
     options = SolveOptions(
@@ -112,20 +88,6 @@ def solve(
     result.instance = result.instance or compiled.name
     if result.seed is None:
         result.seed = seed
-    if (
-        check
-        and result.schedule is not None
-        and result.status in ("optimal", "feasible", "time_limit")
-    ):
-        report = verify(result.schedule, compiled, result.variant)
-        if not report.ok:
-            raise ScheduleBug(
-                f"{solver} returned a schedule that fails verify: " + "; ".join(report.errors[:5])
-            )
-        if result.objective is not None and report.makespan != result.objective:
-            raise ScheduleBug(
-                f"{solver} reports objective {result.objective} but its schedule "
-                f"has makespan {report.makespan}"
-            )
-        result.stats["verified"] = True
+    if check:
+        check_result(result, compiled, solver)
     return result

@@ -55,7 +55,8 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 from easdst.compiled import CompiledInstance
-from easdst.result import EVENT_KINDS, Event, RobotSchedule, Schedule, Variant
+from easdst.errors import ScheduleBug
+from easdst.result import EVENT_KINDS, Event, Result, RobotSchedule, Schedule, Variant
 
 RULES: tuple[str, ...] = (
     "schedule",
@@ -367,3 +368,26 @@ def _check_fixed_sequence(rs: RobotSchedule, errors: list[str]) -> None:
                     "(sequence=fixed needs increasing global order)"
                 )
             last = max(last, ev.task)
+
+
+def check_result(result: Result, compiled: CompiledInstance, solver: str | None = None) -> None:
+    """Pass a solver's schedule through :func:`verify` (SPEC section 6) or raise ScheduleBug.
+
+    Applies when the result carries a schedule and claims one (``optimal``, ``feasible``,
+    ``time_limit``); the reported objective must equal the verified makespan. Sets
+    ``result.stats["verified"]`` when it passes.
+    """
+    if result.schedule is None or result.status not in ("optimal", "feasible", "time_limit"):
+        return
+    name = solver or result.solver
+    report = verify(result.schedule, compiled, result.variant)
+    if not report.ok:
+        raise ScheduleBug(
+            f"{name} returned a schedule that fails verify: " + "; ".join(report.errors[:5])
+        )
+    if result.objective is not None and report.makespan != result.objective:
+        raise ScheduleBug(
+            f"{name} reports objective {result.objective} but its schedule "
+            f"has makespan {report.makespan}"
+        )
+    result.stats["verified"] = True

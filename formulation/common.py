@@ -22,7 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from easdst.compiled import CompiledInstance
-from easdst.errors import EasdstError, SolverError
+from easdst.decoder.greedy import greedy_assignment
+from easdst.decoder.reference import decode
+from easdst.errors import SolverError
 from easdst.result import Event, Result, RobotSchedule, Schedule, Variant
 
 
@@ -236,15 +238,11 @@ def initial_plan(
         plan = schedule_to_plan(ci, warm_start.schedule)
         if plan is not None and plan_fits_variant(ci, plan, variant):
             return canonical_robot_order(ci, plan), "warm_start"
-    greedy_variant = Variant("fixed", "full", variant.energy)
-    try:
-        from easdst.solvers import solve
-
-        found = solve(ci, "greedy", greedy_variant)
-    except (ImportError, EasdstError):
-        return None, "horizon"
-    if found.feasible and found.schedule is not None:
-        plan = schedule_to_plan(ci, found.schedule)
+    # Greedy dispatch is a decoder rule on the ground floor: no registry round trip.
+    assign = greedy_assignment(ci, energy_aware=variant.aware)
+    decoded = decode(ci, assign, energy_aware=variant.aware)
+    if decoded.feasible:
+        plan = schedule_to_plan(ci, decoded.schedule)
         if plan is not None and plan_fits_variant(ci, plan, variant):
             return canonical_robot_order(ci, plan), "greedy"
     return None, "horizon"

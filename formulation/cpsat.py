@@ -59,8 +59,8 @@ from ortools.sat.python import cp_model
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import SolverError
+from easdst.options import SolveOptions
 from easdst.result import Result, Variant
-from easdst.solvers import SolveOptions
 from formulation.bounds import min_setup, min_setup_drain
 from formulation.common import (
     Plan,

@@ -49,8 +49,8 @@ import pyomo.environ as pyo
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import SolverError
+from easdst.options import SolveOptions
 from easdst.result import Result, Variant
-from easdst.solvers import SolveOptions
 from formulation.common import (
     Plan,
     Visit,

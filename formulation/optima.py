@@ -24,11 +24,13 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import EasdstError
+from easdst.options import SolveOptions
 from easdst.result import ALL_VARIANTS, Result, Variant, write_atomic
-from easdst.solvers import solve
+from easdst.verify import check_result
+from formulation import cpsat, milp
 
 VARIANTS = ALL_VARIANTS
-SOLVERS = ("cpsat", "milp")
+SOLVERS = {"cpsat": cpsat.solve, "milp": milp.solve}
 
 
 class DisagreementError(AssertionError):
@@ -48,8 +50,9 @@ def solve_variant(ci: CompiledInstance, variant: Variant, time_limit: float) -> 
     """Both models on one variant; the proven optimum (or None) and each model's summary."""
     entry: dict[str, Any] = {"time_limit_s": time_limit}
     proven: dict[str, int] = {}
-    for name in SOLVERS:
-        res = solve(ci, name, variant, time_limit=time_limit, seed=0, workers=1)
+    for name, model in SOLVERS.items():
+        res = model(ci, SolveOptions(variant=variant, time_limit=time_limit, seed=0, workers=1))
+        check_result(res, ci, name)
         entry[name] = _summary(res)
         if res.status == "optimal" and res.objective is not None:
             proven[name] = res.objective

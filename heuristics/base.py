@@ -28,7 +28,7 @@ Decisions (SPEC sections 5 and 8):
   random and nothing depends on the clock except the time limit. Independent benchmark runs
   take their seeds from :func:`spawn_seeds`.
 * **Warm start**: with ``params["seed_greedy"]`` the greedy assignment
-  (:func:`heuristics.greedy.greedy_assignment`) replaces one random member of the initial
+  (:func:`easdst.decoder.greedy.greedy_assignment`) replaces one random member of the initial
   population; a complete ``options.warm_start`` schedule is injected the same way. Off by
   default, as in the study.
 """
@@ -326,7 +326,7 @@ def _warm_seeds(
     order_keys = np.arange(m, dtype=np.float64) / max(m, 1) if ctx.free else None
     seeds: list[tuple[np.ndarray, np.ndarray | None]] = []
     if params.seed_greedy and m:
-        from heuristics.greedy import greedy_assignment
+        from easdst.decoder.greedy import greedy_assignment
 
         greedy = np.asarray(greedy_assignment(compiled, energy_aware=ctx.energy_aware))
         seeds.append((greedy.astype(np.int64), order_keys))
@@ -387,7 +387,7 @@ def build_result(
         safety_factor=ctx.params.safety_factor,
     )
     if not decoded.feasible or int(decoded.makespan) != best.makespan:
-        from easdst.solvers import ScheduleBug
+        from easdst.errors import ScheduleBug
 
         raise ScheduleBug(
             f"{solver}: batch decoder says makespan {best.makespan}, reference decoder "

@@ -26,8 +26,8 @@ from easdst.decoder import execute_eu, to_result
 from easdst.decoder.batch import evaluate
 from easdst.decoder.reference import decode
 from easdst.errors import SolverError
+from easdst.options import SolveOptions
 from easdst.result import Result
-from easdst.solvers import SolveOptions
 
 MAX_PARTICLES = 20_000_000
 CHUNK = 65_536

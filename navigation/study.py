@@ -22,14 +22,12 @@ Outputs in the output directory: ``runs.sqlite`` (one row per run), ``qtables/*.
 
 from __future__ import annotations
 
-import time
 import tomllib
 from pathlib import Path
 
 from navigation.cases import table10_scenarios
-from navigation.runner import METHODS, run_one
+from navigation.runner import METHODS
 from navigation.scenario import ScenarioError
-from navigation.store import connect, write_run
 
 
 def load_config(path: Path) -> dict:
@@ -94,34 +92,3 @@ def tasks_of(config: dict) -> list[dict]:
                     }
                 )
     return tasks
-
-
-def _run_task(task: dict, common: dict) -> tuple[dict, dict]:
-    """One run on a worker (the benchmark's executor: in-process or Dask)."""
-    return task, run_one(**task, **common)
-
-
-def run_study(config: dict, out: Path, cache_dir: Path | None = None, progress=None) -> Path:
-    """Run every task of ``config`` and write rows to ``out/runs.sqlite``; returns its path."""
-    out.mkdir(parents=True, exist_ok=True)
-    db = out / "runs.sqlite"
-    con = connect(db)
-    tasks = tasks_of(config)
-    common: dict = {
-        "cache_dir": str(cache_dir) if cache_dir else None,
-        "qtable_dir": str(out / "qtables"),
-    }
-    done = 0
-    t0 = time.perf_counter()
-    from easdst.bench.executor import make_executor
-
-    with make_executor(workers=config["workers"], scheduler=config.get("scheduler")) as ex:
-        handles = [ex.submit(_run_task, task, common) for task in tasks]
-        for task, row in ex.as_completed(handles):
-            write_run(con, row)
-            done += 1
-            if progress:
-                progress(done, len(tasks), task)
-    con.close()
-    (out / "wall_time.txt").write_text(f"{time.perf_counter() - t0:.1f} s for {len(tasks)} runs\n")
-    return db

@@ -22,7 +22,6 @@ the same numbers; only the wall times differ.
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable, Iterable
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -34,7 +33,6 @@ from formulation.distributed.centralised import solve_centralised
 from formulation.distributed.generator import generate
 from formulation.distributed.messages import PlanMessage, encode
 from formulation.distributed.simulator import execute
-from formulation.distributed.store import RunStore
 
 DEFAULT_METHODS = (
     ("full", "mgm"),
@@ -260,46 +258,3 @@ def run_case(case: dict, reference: float) -> dict:
 
 def _ref_key(case: dict) -> str:
     return repr(sorted(case["generator"].items()))
-
-
-def _map(fn: Callable, items: list, args: Iterable, workers: int, on_done: Callable) -> None:
-    """Apply ``fn(item, *arg)``; report each result as it finishes.
-
-    Runs on the main benchmark's executor (:func:`easdst.bench.executor.make_executor`):
-    in-process for ``workers <= 1``, else a local Dask cluster of single-threaded workers.
-    """
-    from easdst.bench.executor import make_executor
-
-    args = list(args)
-    with make_executor(workers=max(workers, 1)) as ex:
-        handles = [ex.submit(fn, item, *arg) for item, arg in zip(items, args, strict=True)]
-        for result in ex.as_completed(handles):
-            on_done(result)
-
-
-def run_study(
-    cfg: dict[str, Any], out: str | Path, workers: int = 1, progress: Callable | None = None
-) -> list[dict]:
-    """Run every case of ``cfg``; write ``out/runs.sqlite``; return the rows."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    db = out / "runs.sqlite"
-    if db.exists():
-        db.unlink()
-    store = RunStore(db)
-    refs, runs = cases(cfg)
-    found: dict[str, float] = {}
-    rows: list[dict] = []
-
-    def done(row: dict) -> None:
-        store.add(row)
-        rows.append(row)
-        if progress:
-            progress(row)
-
-    _map(run_reference, refs, [()] * len(refs), workers, done)
-    for r in rows:
-        found[r["ref_key"]] = float(r["reference"])
-    _map(run_case, runs, [(found[_ref_key(c)],) for c in runs], workers, done)
-    store.close()
-    return rows

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from easdst.compiled import synthetic
+from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.reference import Decoder, Plan, decode
 from easdst.result import Variant
 from easdst.solvers import solve
 from easdst.verify import verify
-from heuristics.greedy import greedy_assignment
 
 VARIANTS = [
     Variant(),

@@ -91,9 +91,10 @@ def study(
     """Run a batch study and write its SQLite store and report."""
     from rich.progress import Progress
 
+    from easdst.bench.studies import run_navigation_study
     from navigation.report import write_report
     from navigation.store import read_runs
-    from navigation.study import load_config, run_study, tasks_of
+    from navigation.study import load_config, tasks_of
 
     cfg = load_config(config)
     if workers:
@@ -105,7 +106,7 @@ def study(
         def tick(done, total, task):
             progress.update(bar, completed=done, description=f"{task['scenario']} {task['method']}")
 
-        db = run_study(cfg, out, cache_dir=cache, progress=tick)
+        db = run_navigation_study(cfg, out, cache_dir=cache, progress=tick)
     report = write_report(read_runs(db), out)
     (out / "config.json").write_text(json.dumps(cfg, indent=1))
     typer.echo(f"{db}, {report} ({time.perf_counter() - t0:.1f} s)")

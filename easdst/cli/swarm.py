@@ -141,15 +141,16 @@ def compare_cmd(
     """Run a study: every method on every instance, with sweeps; tables, trace and plots."""
     from rich.progress import Progress
 
+    from easdst.bench.studies import run_swarm_study
     from formulation.distributed.report import markdown, write_report
-    from formulation.distributed.study import cases, load_config, run_study
+    from formulation.distributed.study import cases, load_config
 
     cfg = load_config(config)
     refs, runs = cases(cfg)
     t0 = time.perf_counter()
     with Progress(transient=True) as bar:
         task = bar.add_task("swarm runs", total=len(refs) + len(runs))
-        rows = run_study(cfg, output, workers, progress=lambda _r: bar.advance(task))
+        rows = run_swarm_study(cfg, output, workers, progress=lambda _r: bar.advance(task))
     write_report(rows, output)
     wall = time.perf_counter() - t0
     (output / "wall_time.txt").write_text(f"{wall:.1f} s, {len(rows)} runs, workers={workers}\n")

@@ -9,6 +9,7 @@ import jsonschema
 import pytest
 
 from easdst.cli import main
+from easdst.compile import load_feasible_instance
 from easdst.errors import InstanceError
 from easdst.generate import generate
 from easdst.instance import (
@@ -19,8 +20,9 @@ from easdst.instance import (
     schema_text,
 )
 from easdst.schema import Instance
+from tests import paths
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = paths.ROOT
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +116,7 @@ def test_invalid_input_exits_2_naming_the_field(tmp_path, capsys, small_data, ca
     mutate(small_data)
     path = _write(tmp_path, small_data)
     with pytest.raises(InstanceError) as exc:
-        load_instance(path)
+        load_feasible_instance(path)
     assert str(path) in str(exc.value) and field in str(exc.value)
     assert "fix:" in str(exc.value)
     err = _cli_error(capsys, "compile", str(path))
@@ -137,7 +139,7 @@ def test_infeasible_task_is_an_instance_error_naming_the_task(tmp_path, small_da
         r["battery_wh"] = 0.02
     path = _write(tmp_path, small_data)
     with pytest.raises(InstanceError, match=r"tasks\[\d\].*needs .* Wh"):
-        load_instance(path)
+        load_feasible_instance(path)
 
 
 def test_show_writes_a_png(tmp_path, small_instance):

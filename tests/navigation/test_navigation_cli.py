@@ -1,4 +1,4 @@
-"""``easdst navigate`` and the study runner (easdst.commands.navigate, navigation.study)."""
+"""``easdst navigate`` and the study runner (easdst.cli.navigate, navigation.study)."""
 
 from __future__ import annotations
 
@@ -6,11 +6,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+from easdst.bench.studies import run_navigation_study as run_study
 from navigation.report import write_report
 from navigation.store import read_runs
-from navigation.study import load_config, run_study, tasks_of
+from navigation.study import load_config, tasks_of
+from tests import paths
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = paths.ROOT
 
 
 def _easdst(*args: str, cwd: Path) -> subprocess.CompletedProcess:

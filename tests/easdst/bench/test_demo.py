@@ -1,6 +1,6 @@
 """`easdst demo` (the main job): files written, CP-SAT at ORE 0, heuristics at ORE >= 0."""
 
-from easdst.demo import run_demo
+from easdst.bench.demo import run_demo
 
 
 def test_demo_writes_its_files_and_measures_heuristics_against_the_optimum(tmp_path):

@@ -12,7 +12,7 @@ from easdst.result import Variant
 from easdst.solvers import solve
 from formulation.common import frame
 from formulation.milp import EasdstMilp
-from tests.test_cpsat import feasible_particles
+from tests.formulation.test_cpsat import feasible_particles
 
 
 @pytest.mark.parametrize("backend", ["gurobi", "cplex", "scip", "cbc"])

@@ -160,10 +160,10 @@ def show_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="PNG to write"),
 ) -> None:
     """Draw the map, shelves, stations, chargers, robots and tasks over the harvest heat map."""
-    from easdst.instance import load_instance
+    from easdst.compile import load_feasible_instance
     from easdst.plots.map import plot_instance
 
-    inst = load_instance(file)
+    inst = load_feasible_instance(file)
     plot_instance(inst, output)
     typer.echo(f"wrote {output}")
 

@@ -144,7 +144,7 @@ def test_paper_ga_runs_without_elitism(tight) -> None:
 
 
 def test_greedy_warm_start_is_never_beaten_by_the_first_population_best(tight) -> None:
-    from heuristics.greedy import greedy_assignment
+    from easdst.decoder.greedy import greedy_assignment
 
     greedy = solve(tight, "greedy", seed=0)
     for solver in HEURISTICS:

@@ -1,6 +1,6 @@
 """The ``easdst`` command line (SPEC section 10).
 
-Each group of commands lives in its own module under :mod:`easdst.commands` and adds itself to
+Each group of commands lives in its own module under :mod:`easdst.cli` and adds itself to
 the one typer app here. Errors a user can cause (:class:`easdst.errors.EasdstError`) end with
 one line on stderr and exit status 2, never a traceback.
 """
@@ -35,7 +35,7 @@ def _register_all() -> None:
     import importlib
 
     for name in COMMAND_MODULES:
-        importlib.import_module(f"easdst.commands.{name}").register(app)
+        importlib.import_module(f"easdst.cli.{name}").register(app)
 
 
 _register_all()

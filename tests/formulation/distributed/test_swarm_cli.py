@@ -4,18 +4,19 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from pathlib import Path
 
 import pytest
 
+from easdst.bench.studies import run_swarm_study as run_study
 from easdst.cli import main
 from easdst.errors import InstanceError
 from formulation.distributed.algorithm import ConfigError
 from formulation.distributed.generator import generate
 from formulation.distributed.schema import instance_to_dict, load_instance, save_instance
-from formulation.distributed.study import cases, load_config, run_study
+from formulation.distributed.study import cases, load_config
+from tests import paths
 
-QUICK = Path(__file__).resolve().parents[1] / "bench" / "swarm-quick.toml"
+QUICK = paths.BENCH / "swarm-quick.toml"
 
 TINY = """
 name = "tiny"

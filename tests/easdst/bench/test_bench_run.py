@@ -13,9 +13,10 @@ from pathlib import Path
 import pytest
 
 from easdst.bench import load_config, run_benchmark
+from tests import paths
 
-DATA = Path(__file__).parent / "data"
-ROOT = Path(__file__).parent.parent
+DATA = paths.DATA
+ROOT = paths.ROOT
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 
 

@@ -9,14 +9,14 @@ entries that took longer than :data:`MILP_MAX_S` are left to the file's own reco
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
 from easdst.compile import load_compiled
 from formulation.optima import VARIANTS, variant_checks
+from tests import paths
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = paths.ROOT
 OPTIMA = ROOT / "instances" / "optima" / "small.json"
 QUICK_S = 1.0
 MILP_MAX_S = 15.0

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from easdst.bench.config import ConfigError, load_config, parse_config, parse_variant, run_seed
+from tests import paths
 
-DATA = Path(__file__).parent / "data"
-BENCH = Path(__file__).parent.parent / "bench"
+DATA = paths.DATA
+BENCH = paths.BENCH
 
 
 def _config(**changes):

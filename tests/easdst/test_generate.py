@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from easdst.compile import compile_instance, load_compiled
 from easdst.errors import EasdstError
 from easdst.generate import SCENARIO_A_CHARGES, deadlines_by_rule, generate
 from easdst.instance import dump_instance
+from tests import paths
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = paths.ROOT
 
 
 def test_validation_preset_compiles_to_the_published_numbers(tmp_path, capsys):

@@ -4,8 +4,6 @@ mode measures the fractions over 25 runs)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -13,8 +11,9 @@ from easdst.compiled import CompiledInstance, synthetic
 from easdst.result import Variant
 from easdst.solvers import solve
 from heuristics.base import spawn_seeds
+from tests import paths
 
-SMALL_DIR = Path(__file__).resolve().parents[1] / "instances" / "small"
+SMALL_DIR = paths.ROOT / "instances" / "small"
 RUNS = 6
 
 

@@ -1,4 +1,4 @@
-"""``easdst demo``: the main job on an embedded default (see :mod:`easdst.demo`)."""
+"""``easdst demo``: the main job on an embedded default (see :mod:`easdst.bench.demo`)."""
 
 from __future__ import annotations
 
@@ -15,6 +15,6 @@ def register(app: typer.Typer) -> None:
         time_limit: float = typer.Option(60.0, help="CP-SAT time limit per solve (s)."),
     ) -> None:
         """Solve a small paper-like instance exactly (CP-SAT) and with APSO/PSO/GA, EA and EU."""
-        from easdst.demo import run_demo
+        from easdst.bench.demo import run_demo
 
         run_demo(out, runs=runs, time_limit=time_limit)
