@@ -81,10 +81,10 @@ def timing(tasks: list[int], populations: list[int], variant: Variant, full: boo
                 t0 = time.perf_counter()
                 r = solve(ci, solver, variant, seed=0, params=params)
                 wall = time.perf_counter() - t0
-                base = per * r.stats["evaluations"]
+                base = per * r.evaluations
                 print(
                     f"{m:>3} {s:>5} {solver:>6} {r.status:>10} {str(r.objective):>9} "
-                    f"{r.stats['iterations']:>4} {r.stats['evaluations']:>7} {wall:>8.3f} "
+                    f"{r.iterations:>4} {r.evaluations:>7} {wall:>8.3f} "
                     f"{base:>8.3f} {wall / base:>6.1f}",
                     flush=True,
                 )
@@ -127,7 +127,7 @@ def small(runs: int, variant: Variant, root: int) -> None:
             totals[solver].append(hit)
             found = vals[np.isfinite(vals)]
             rel = (found - ref) / ref * 100 if len(found) else np.array([np.nan])
-            its = np.mean([r.stats["iterations"] for r in rs])
+            its = np.mean([r.iterations for r in rs])
             print(
                 f"{name:>24} {ci.n_robots:>2} {ci.n_tasks:>2} {ref:>6} {solver:>6} {hit:>5.2f} "
                 f"{len(found) / runs:>5.2f} {rel.mean():>6.2f} {rel.max():>6.2f} {its:>5.1f} "

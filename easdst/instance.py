@@ -23,7 +23,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from easdst.errors import InfeasibleInstanceError, InstanceError
+from easdst.errors import InfeasibleInstanceError, InstanceError, from_validation_error
 from easdst.result import write_atomic
 from easdst.schema import Instance, Point, instance_json_schema
 
@@ -44,38 +44,8 @@ class InfeasibleTaskError(InstanceError, InfeasibleInstanceError):
     """A task that no robot can complete even from a full battery."""
 
 
-# --------------------------------------------------------------------- error formatting
-def _path(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "(root)"
-
-
-_FIXES = {
-    "missing": "add the field",
-    "extra_forbidden": "remove the field (or check its spelling)",
-    "greater_than": "use a larger value",
-    "greater_than_equal": "use a larger value",
-    "less_than": "use a smaller value",
-    "less_than_equal": "use a smaller value",
-    "too_short": "add at least one entry",
-    "literal_error": "use the value the schema allows",
-}
-
-
 def _from_validation_error(exc: ValidationError, file: str | None) -> InstanceError:
-    errors = exc.errors(include_url=False)
-    first = errors[0]
-    parts = [f"{_path(e['loc'])}: {e['msg']}" for e in errors[:5]]
-    more = f" (+{len(errors) - 5} more)" if len(errors) > 5 else ""
-    detail = "; ".join(parts[1:])
-    message = first["msg"] + (f"; also {detail}" if detail else "") + more
-    fix = _FIXES.get(first["type"], f"see {SCHEMA_PATH.name}")
-    return InstanceError(message, file=file, field=_path(first["loc"]), fix=fix)
+    return from_validation_error(exc, file, InstanceError, default_fix=f"see {SCHEMA_PATH.name}")
 
 
 # --------------------------------------------------------------------- relational checks

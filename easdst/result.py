@@ -167,12 +167,62 @@ class Schedule:
 
 
 @dataclass
+class History:
+    """A population search's progress: per iteration, the best and mean penalty of the
+    population so far and the seconds since the solve started (equal lengths)."""
+
+    best: list[float] = field(default_factory=list)
+    mean: list[float] = field(default_factory=list)
+    time_s: list[float] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {"best": self.best, "mean": self.mean, "time_s": self.time_s}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> History:
+        return cls(
+            best=list(data.get("best") or []),
+            mean=list(data.get("mean") or []),
+            time_s=list(data.get("time_s") or []),
+        )
+
+
+@dataclass
+class Execution:
+    """The plan as executed (SPEC section 5): an EA plan runs as planned; an EU plan runs with
+    the reactive 10 % rule, may charge (``charges``) and may run flat (``failures`` robots;
+    then ``completed`` is False and ``executed_makespan`` counts only what ran)."""
+
+    planned_makespan: int
+    executed_makespan: int
+    failures: int = 0
+    completed: bool = True
+    charges: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Execution:
+        return cls(
+            planned_makespan=int(data["planned_makespan"]),
+            executed_makespan=int(data["executed_makespan"]),
+            failures=int(data.get("failures") or 0),
+            completed=bool(data.get("completed", True)),
+            charges=None if data.get("charges") is None else int(data["charges"]),
+        )
+
+
+@dataclass
 class Result:
     """What every solver returns (SPEC section 6).
 
     ``objective`` and ``bound`` are in ds (None when unknown). ``gap`` is
-    ``(objective - bound) / objective``. ``stats`` holds solver-specific figures
-    (iterations, evaluations, history, executed makespan of an EU plan, failures, ...).
+    ``(objective - bound) / objective``. What the benchmark reads is typed: ``history`` (a
+    population search's progress), ``trace`` (improving incumbents as ``(seconds, objective)``
+    pairs), ``execution`` (planned and executed makespan, depletion failures), ``iterations``,
+    ``evaluations`` and ``verified`` (set by :func:`easdst.verify.check_result`). ``stats``
+    keeps only solver-specific extras (CP-SAT's status name, APSO's state counts, ...).
     """
 
     solver: str
@@ -186,6 +236,12 @@ class Result:
     stats: dict[str, Any] = field(default_factory=dict)
     instance: str | None = None
     message: str | None = None
+    history: History | None = None
+    trace: list[tuple[float, float]] | None = None
+    execution: Execution | None = None
+    iterations: int | None = None
+    evaluations: int | None = None
+    verified: bool = False
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -217,6 +273,12 @@ class Result:
             "runtime_s": round(float(self.runtime_s), 6),
             "seed": self.seed,
             "message": self.message,
+            "verified": self.verified,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "execution": self.execution.to_dict() if self.execution is not None else None,
+            "trace": [list(p) for p in self.trace] if self.trace is not None else None,
+            "history": self.history.to_dict() if self.history is not None else None,
             "stats": self.stats,
             "schedule": self.schedule.to_list() if self.schedule is not None else None,
         }
@@ -227,6 +289,7 @@ class Result:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Result:
         sched = data.get("schedule")
+        history, execution, trace = data.get("history"), data.get("execution"), data.get("trace")
         return cls(
             solver=data["solver"],
             variant=Variant.from_dict(data.get("variant", {})),
@@ -239,6 +302,12 @@ class Result:
             stats=data.get("stats") or {},
             instance=data.get("instance"),
             message=data.get("message"),
+            history=History.from_dict(history) if history else None,
+            trace=[(float(t), float(v)) for t, v in trace] if trace else None,
+            execution=Execution.from_dict(execution) if execution else None,
+            iterations=data.get("iterations"),
+            evaluations=data.get("evaluations"),
+            verified=bool(data.get("verified", False)),
         )
 
     def save(self, path: str | os.PathLike[str]) -> None:

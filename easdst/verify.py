@@ -375,7 +375,7 @@ def check_result(result: Result, compiled: CompiledInstance, solver: str | None 
 
     Applies when the result carries a schedule and claims one (``optimal``, ``feasible``,
     ``time_limit``); the reported objective must equal the verified makespan. Sets
-    ``result.stats["verified"]`` when it passes.
+    ``result.verified`` when it passes.
     """
     if result.schedule is None or result.status not in ("optimal", "feasible", "time_limit"):
         return
@@ -390,4 +390,4 @@ def check_result(result: Result, compiled: CompiledInstance, solver: str | None 
             f"{name} reports objective {result.objective} but its schedule "
             f"has makespan {report.makespan}"
         )
-    result.stats["verified"] = True
+    result.verified = True

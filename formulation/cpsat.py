@@ -459,7 +459,7 @@ class EasdstCpModel:
 class _IncumbentTrace(cp_model.CpSolverSolutionCallback):
     """Records ``[seconds since the solve call began, makespan]`` of every improving solution.
 
-    The benchmark's solver comparison reads it as ``stats["incumbents"]`` (time to reach 1 % of
+    The benchmark's solver comparison reads it as ``result.trace`` (time to reach 1 % of
     the reference). Observing solutions does not change CP-SAT's search.
     """
 
@@ -514,7 +514,6 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     trace = _IncumbentTrace(time.perf_counter() - t0)
     status = solver.solve(model.model, trace)
     stats: dict[str, Any] = {
-        "incumbents": trace.points,
         "cp_status": solver.status_name(status),
         "horizon": horizon,
         "start": start_source,
@@ -523,6 +522,7 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
         "deterministic_time": round(solver.response_proto.deterministic_time, 2),
     }
     result = Result(solver="cpsat", variant=variant, status="time_limit", stats=stats)
+    result.trace = [(float(t), float(v)) for t, v in trace.points]
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         plan = model.plan(solver)
         result.objective = int(round(solver.objective_value))
@@ -543,7 +543,7 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     if result.schedule is None and start_plan is not None:
         result.schedule = plan_to_schedule(ci, start_plan)
         result.objective = start_plan.makespan(ci)
-        stats["incumbents"] = [[round(trace.offset, 4), result.objective]]
+        result.trace = [(round(trace.offset, 4), float(result.objective))]
     proven = result.objective is not None and result.bound is not None
     if proven and result.bound >= result.objective:  # type: ignore[operator]
         result.bound = result.objective

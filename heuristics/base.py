@@ -15,15 +15,16 @@ Decisions (SPEC sections 5 and 8):
   last ``stall`` iterations is the same (the study's "15 consecutive identical best values";
   ``stall = 0`` switches the rule off); or when ``options.time_limit`` seconds have passed
   (checked after each iteration). ``stats["stop_reason"]`` says which.
-* **History**: per iteration, the best value found so far (``history_best``) and the mean of
-  the population's values (``history_mean``), both on the penalty scale (= makespan in ds when
-  feasible), and the wall time in seconds at which each iteration closed (``history_time``:
-  the only load-dependent part of a result, read by the benchmark's solver comparison).
+* **History** (``result.history``): per iteration, the best value found so far (``best``) and
+  the mean of the population's values (``mean``), both on the penalty scale (= makespan in ds
+  when feasible), and the wall time in seconds at which each iteration closed (``time_s``:
+  the only load-dependent part of a result, read by the benchmark's solver comparison through
+  ``result.trace``).
 * **EA / EU** (``options.variant.energy``): EA searches with the energy-aware decoder. EU
   searches with the energy-blind decoder; its plan is then executed with the reactive rule
   (:func:`easdst.decoder.execute_eu`). The returned Result has ``energy=unaware`` and the
-  planned schedule; ``stats`` carries ``planned_makespan``, ``executed_makespan`` and
-  ``failures`` (for EA the plan is what is executed: both makespans equal, 0 failures).
+  planned schedule; ``result.execution`` carries the planned and executed makespans and the
+  failures (for EA the plan is what is executed: both makespans equal, 0 failures).
 * **Reproducibility**: ``rng = default_rng(SeedSequence(options.seed))``; nothing else is
   random and nothing depends on the clock except the time limit. Independent benchmark runs
   take their seeds from :func:`spawn_seeds`.
@@ -43,7 +44,7 @@ import numpy as np
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import SolverError
-from easdst.result import Result, Variant
+from easdst.result import History, Result, Variant
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "population": 100,
@@ -347,18 +348,15 @@ def build_result(
     t0: float,
 ) -> Result:
     """Decode the incumbent with the reference decoder and wrap it (SPEC section 6)."""
-    from easdst.decoder import execute_eu, reference, to_result
+    from easdst.decoder import plan_execution, reference, to_result
 
     variant: Variant = options.variant
+    history = History(
+        best=list(ctx.history_best), mean=list(ctx.history_mean), time_s=list(ctx.history_time)
+    )
+    # the incumbent trace of a population search: the best so far at each iteration's time
+    trace = list(zip(history.time_s, history.best, strict=False))
     stats: dict[str, Any] = {
-        "iterations": ctx.iteration,
-        "evaluations": ctx.evaluations,
-        "history_best": ctx.history_best,
-        "history_mean": ctx.history_mean,
-        "history_time": ctx.history_time,
-        "planned_makespan": None,
-        "executed_makespan": None,
-        "failures": None,
         "stop_reason": reason,
         "population": ctx.params.population,
         "safety_factor": ctx.params.safety_factor,
@@ -378,6 +376,10 @@ def build_result(
             instance=compiled.name,
             message=f"no feasible candidate found in {ctx.evaluations} evaluations "
             "(this is not a proof that the instance is infeasible)",
+            history=history,
+            trace=trace,
+            iterations=ctx.iteration,
+            evaluations=ctx.evaluations,
         )
     decoded = reference.decode(
         compiled,
@@ -393,16 +395,9 @@ def build_result(
             f"{solver}: batch decoder says makespan {best.makespan}, reference decoder "
             f"{decoded.makespan} ({decoded.reason})"
         )
-    stats["planned_makespan"] = int(decoded.makespan)
-    if ctx.energy_aware:
-        stats["executed_makespan"] = int(decoded.makespan)
-        stats["failures"] = 0
-    else:
-        executed = execute_eu(compiled, best.assign, best.priority)
-        stats["executed_makespan"] = int(executed.makespan)
-        stats["failures"] = int(executed.failures)
-        stats["executed_completed"] = bool(executed.completed)
-        stats["executed_charges"] = int(executed.charges)
+    execution = plan_execution(
+        compiled, best.assign, best.priority, decoded.makespan, energy_aware=ctx.energy_aware
+    )
     return to_result(
         compiled,
         decoded,
@@ -411,4 +406,9 @@ def build_result(
         seed=options.seed,
         stats=stats,
         runtime_s=time.perf_counter() - t0,
+        execution=execution,
+        history=history,
+        trace=trace,
+        iterations=ctx.iteration,
+        evaluations=ctx.evaluations,
     )

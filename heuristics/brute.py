@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder import execute_eu, to_result
+from easdst.decoder import plan_execution, to_result
 from easdst.decoder.batch import evaluate
 from easdst.decoder.reference import decode
 from easdst.errors import SolverError
@@ -82,19 +82,15 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         done += count
     decoded = decode(compiled, best_assign, energy_aware=aware, safety_factor=safety)
     stats: dict[str, object] = {
-        "evaluations": done,
         "particles": total,
         "decoder_space_optimal": finished and decoded.feasible,
         "assignment": best_assign.tolist(),
     }
-    if decoded.feasible:
-        stats["planned_makespan"] = int(decoded.makespan)
-        if aware:
-            stats["executed_makespan"], stats["failures"] = int(decoded.makespan), 0
-        else:
-            executed = execute_eu(compiled, best_assign)
-            stats["executed_makespan"] = int(executed.makespan)
-            stats["failures"] = int(executed.failures)
+    execution = (
+        plan_execution(compiled, best_assign, None, decoded.makespan, energy_aware=aware)
+        if decoded.feasible
+        else None
+    )
     result = to_result(
         compiled,
         decoded,
@@ -104,6 +100,8 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         seed=options.seed,
         stats=stats,
         status="feasible" if finished else "time_limit",
+        execution=execution,
+        evaluations=done,
     )
     if not finished and not decoded.feasible:
         result.status = "time_limit"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder import execute_eu, to_result
+from easdst.decoder import plan_execution, to_result
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.reference import decode
 from easdst.options import SolveOptions
@@ -28,16 +28,11 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     assign = greedy_assignment(compiled, energy_aware=aware, safety_factor=safety)
     decoded = decode(compiled, assign, energy_aware=aware, safety_factor=safety)
     stats: dict[str, object] = {"assignment": assign.tolist(), "safety_factor": safety}
-    if decoded.feasible:
-        stats["planned_makespan"] = int(decoded.makespan)
-        if aware:
-            stats["executed_makespan"] = int(decoded.makespan)
-            stats["failures"] = 0
-        else:
-            executed = execute_eu(compiled, assign)
-            stats["executed_makespan"] = int(executed.makespan)
-            stats["failures"] = int(executed.failures)
-            stats["executed_completed"] = bool(executed.completed)
+    execution = (
+        plan_execution(compiled, assign, None, decoded.makespan, energy_aware=aware)
+        if decoded.feasible
+        else None
+    )
     return to_result(
         compiled,
         decoded,
@@ -46,4 +41,5 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         runtime_s=time.perf_counter() - t0,
         seed=options.seed,
         stats=stats,
+        execution=execution,
     )

@@ -6,7 +6,8 @@ Q-learning agents (:mod:`navigation.qlearning`) and a gymnasium environment for 
 The exact optimum under the same reward and step limit (:mod:`navigation.optimal`,
 :mod:`navigation.optimal_cpsat`) gives every learner a gap. Scenarios of Table 10 come from
 :mod:`navigation.cases`; :mod:`navigation.runner`, :mod:`navigation.study`,
-:mod:`navigation.store` and :mod:`navigation.report` run, store and tabulate studies.
+and :mod:`navigation.report` define, run and tabulate studies (stored by the study engine,
+:mod:`easdst.bench.engine`).
 
 Main finding the reference run documents: under the study's reward, with EH on, the exact
 optimum *loiters* next to a light (moving back and forth, or bumping into an obstacle) for

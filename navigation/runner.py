@@ -1,7 +1,7 @@
 """One navigation run: build, train (or load from the cache), evaluate (SPEC section 11).
 
 A run is ``(scenario, method, use_eh, seed)`` with ``method`` one of ``qlearning``, ``ppo``,
-``exact``. Its row (see :mod:`navigation.store`) records the build, train and test times of
+``exact``. Its row (stored by :mod:`easdst.bench.studies`) records the build, train and test times of
 Tables 12-13: *build* makes the environment, *train* learns the model (the exact method's
 solve counts as its train time; 0 with ``cached=True`` when a model came from the cache, the
 original training time then sits in ``extra["trained_s"]``), *test* runs the evaluation.
@@ -88,7 +88,7 @@ def run_one(
     cpsat_time_limit: float = 60.0,
     qtable_dir: str | Path | None = None,
 ) -> dict:
-    """Build, train and evaluate one run; returns its store row (see :mod:`navigation.store`)."""
+    """Build, train and evaluate one run; returns its store row (see :mod:`easdst.bench.studies`)."""
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     if method not in METHODS:
         raise ScenarioError(f"unknown method {method!r}", field="method", fix=", ".join(METHODS))

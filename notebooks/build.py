@@ -125,7 +125,7 @@ for f in files:
         vals = [r.objective for r in res if r.objective is not None]
         row[f"{alg} best"] = min(vals) if vals else None
         row[f"{alg} mean"] = sum(vals) / len(vals) if vals else None
-        histories[(f.stem, alg)] = res[0].stats.get("history_best", [])
+        histories[(f.stem, alg)] = (res[0].history.best if res[0].history else [])
     rows.append(row)
 table = pd.DataFrame(rows).set_index("instance")
 table"""),

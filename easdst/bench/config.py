@@ -27,7 +27,9 @@ variants (EA/EU), the runs per point, the time limits and the reference policy. 
 
 Decisions:
 
-* **Everything is validated on load** and errors name the file, the field and the fix.
+* **Everything is validated on load** (pydantic models :class:`BenchFile` and friends, through
+  the study engine's :func:`easdst.bench.engine.validate_config`) and errors name the file, the
+  field and the fix; solver names are checked against the registry.
 * **Run keys** are ``instance|algorithm|setting|variant|run``. A run's seed is derived from its
   key and the config's ``seed`` only (:func:`run_seed`), never from the order in which runs are
   scheduled, so results do not depend on the backend or the number of workers.
@@ -43,20 +45,15 @@ import glob
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictInt, model_validator
 
-from easdst.errors import EasdstError
+from easdst.bench.engine import ConfigError, read_toml, validate_config
 from easdst.result import Variant
-
-
-class ConfigError(EasdstError):
-    """A malformed benchmark configuration."""
-
 
 _VARIANT_TOKENS = {
     "fixed": ("sequence", "fixed"),
@@ -249,82 +246,160 @@ def _portable(spec: InstanceSpec) -> dict[str, Any]:
     return data
 
 
+# ----------------------------------------------------------------------------- the file
+def _seconds(value: Any) -> Any:
+    """``"none"`` means no limit; booleans are not numbers of seconds."""
+    if value == "none":
+        return None
+    if isinstance(value, bool):
+        raise ValueError("must be a number of seconds, not a boolean")
+    return value
+
+
+Seconds = Annotated[float | None, BeforeValidator(_seconds), Field(gt=0)]
+Count = Annotated[StrictInt, Field(ge=1)]
+Seed = Annotated[StrictInt, Field(ge=0)]
+OneOrMany = Any  # a value or a list of values (expanded by _listify)
+
+
+class _Block(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class PresetBlock(_Block):
+    """Generator instances: ``preset`` with lists of sizes and seeds, extra generator knobs."""
+
+    preset: str
+    robots: OneOrMany = None
+    tasks: OneOrMany = None
+    orders: OneOrMany = None
+    seeds: OneOrMany = Field(default_factory=lambda: [0])
+    knobs: dict[str, Any] = Field(default_factory=dict)
+    label: str | None = None
+
+
+class FilesBlock(_Block):
+    """Instance (or compiled-instance) files: a path or glob, or a list of them."""
+
+    files: str | list[str]
+    label: str | None = None
+
+
+class SyntheticBlock(_Block):
+    """Synthetic compiled instances (:func:`easdst.compiled.synthetic`) for tests."""
+
+    synthetic: dict[str, Any]
+    seeds: OneOrMany = Field(default_factory=lambda: [0])
+    label: str | None = None
+
+
+class InstanceBlock(_Block):
+    """One ``[[instances]]`` table: exactly one of ``preset``, ``files``, ``synthetic``."""
+
+    model_config = ConfigDict(extra="allow")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _one_kind(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            raise ValueError("must be a table")
+        kinds = [k for k in ("preset", "files", "synthetic") if k in data]
+        if len(kinds) != 1:
+            raise ValueError(
+                "needs exactly one of preset, files, synthetic "
+                '(e.g. preset = "paper-a" with tasks = [10, 15])'
+            )
+        return data
+
+    def kind(self) -> type[PresetBlock] | type[FilesBlock] | type[SyntheticBlock]:
+        """The model of this block's kind, which then validates it whole."""
+        data = self.model_extra or {}
+        if "preset" in data:
+            return PresetBlock
+        return FilesBlock if "files" in data else SyntheticBlock
+
+
+class AlgorithmBlock(_Block):
+    """One ``[[algorithms]]`` table: a registry solver, its variants, params and grid."""
+
+    solver: str
+    name: str | None = None
+    variants: OneOrMany = Field(default_factory=lambda: ["EA"])
+    params: dict[str, Any] = Field(default_factory=dict)
+    grid: dict[str, Any] = Field(default_factory=dict)
+    runs: Count | None = None
+    time_limit: Seconds = None
+
+
+class ReferenceBlock(_Block):
+    """The ``[reference]`` table (:class:`ReferencePolicy`)."""
+
+    solver: str = "none"
+    time_limit: Seconds = 10.0
+    params: dict[str, Any] = Field(default_factory=dict)
+    workers: Count = 1
+    warm_start: bool = True
+    known: str | None = None
+
+
+class ReportBlock(_Block):
+    paper_reference: str = "ga"
+
+
+class BenchFile(_Block):
+    """A benchmark TOML file as written (the module docstring shows one)."""
+
+    name: str | None = None
+    description: str = ""
+    seed: Seed = 0
+    runs: Count = 1
+    time_limit: Seconds = None
+    reference: ReferenceBlock = Field(default_factory=ReferenceBlock)
+    instances: list[InstanceBlock] = Field(min_length=1)
+    algorithms: list[AlgorithmBlock] = Field(min_length=1)
+    report: ReportBlock = Field(default_factory=ReportBlock)
+
+
 # ----------------------------------------------------------------------------- loading
 def load_config(path: str | Path) -> BenchConfig:
     """Read and validate a benchmark TOML file."""
+    data, text = read_toml(path)
     p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise ConfigError("no such file", file=str(p)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"not valid TOML ({exc})", file=str(p)) from None
     return parse_config(data, file=str(p), base=p.parent, text=text)
 
 
 def parse_config(
     data: dict[str, Any], *, file: str | None = None, base: Path | None = None, text: str = ""
 ) -> BenchConfig:
-    """Validate a config given as a dict (the parsed TOML)."""
-    known = {
-        "name",
-        "description",
-        "seed",
-        "runs",
-        "time_limit",
-        "reference",
-        "instances",
-        "algorithms",
-        "report",
-    }
-    _no_unknown(data, known, file, "")
-    name = str(data.get("name") or (Path(file).stem if file else "bench"))
-    seed = _int(data.get("seed", 0), file, "seed", minimum=0)
-    runs = _int(data.get("runs", 1), file, "runs", minimum=1)
-    time_limit = _time(data.get("time_limit"), file, "time_limit")
-    if not data.get("instances"):
-        raise ConfigError("no instances", file=file, field="instances", fix="add [[instances]]")
-    if not data.get("algorithms"):
-        raise ConfigError("no algorithms", file=file, field="algorithms", fix="add [[algorithms]]")
-    instances = _parse_instances(data["instances"], file, base or Path("."))
-    algorithms = _parse_algorithms(data["algorithms"], file, runs, time_limit)
-    reference = _parse_reference(data.get("reference", {}), file, base or Path("."))
-    report = data.get("report", {})
-    _no_unknown(report, {"paper_reference"}, file, "report")
+    """Validate a config given as a dict (the parsed TOML) and expand its grid."""
+    raw = validate_config(data, BenchFile, file)
+    name = raw.name or (Path(file).stem if file else "bench")
+    where = base or Path(".")
+    instances = _instances(raw.instances, file, where)
+    algorithms = _algorithms(raw.algorithms, file, raw.runs, raw.time_limit)
     return BenchConfig(
         name=name,
-        description=str(data.get("description", "")),
-        seed=seed,
+        description=raw.description,
+        seed=raw.seed,
         instances=instances,
         algorithms=algorithms,
-        reference=reference,
-        paper_reference=str(report.get("paper_reference", "ga")),
+        reference=_reference(raw.reference, file, where),
+        paper_reference=raw.report.paper_reference,
         source=file,
         text=text,
     )
 
 
-def _parse_instances(blocks: Any, file: str | None, base: Path) -> tuple[InstanceSpec, ...]:
-    if not isinstance(blocks, list):
-        raise ConfigError("must be an array of tables", file=file, field="instances")
+def _instances(
+    blocks: list[InstanceBlock], file: str | None, base: Path
+) -> tuple[InstanceSpec, ...]:
     out: list[InstanceSpec] = []
-    for i, block in enumerate(blocks):
+    for i, raw in enumerate(blocks):
         where = f"instances[{i}]"
-        if not isinstance(block, dict):
-            raise ConfigError("must be a table", file=file, field=where)
-        kinds = [k for k in ("preset", "files", "synthetic") if k in block]
-        if len(kinds) != 1:
-            raise ConfigError(
-                "needs exactly one of preset, files, synthetic",
-                file=file,
-                field=where,
-                fix='e.g. preset = "paper-a" with tasks = [10, 15]',
-            )
-        if kinds[0] == "preset":
+        block = validate_config(raw.model_extra or {}, raw.kind(), file, prefix=where)
+        if isinstance(block, PresetBlock):
             out.extend(_preset_instances(block, file, where))
-        elif kinds[0] == "files":
+        elif isinstance(block, FilesBlock):
             out.extend(_file_instances(block, file, where, base))
         else:
             out.extend(_synthetic_instances(block, file, where))
@@ -346,21 +421,11 @@ def _listify(value: Any) -> list[Any]:
     return list(value) if isinstance(value, list | tuple) else [value]
 
 
-def _preset_instances(block: dict[str, Any], file: str | None, where: str) -> list[InstanceSpec]:
-    _no_unknown(
-        block, {"preset", "robots", "tasks", "orders", "seeds", "knobs", "label"}, file, where
-    )
-    preset = str(block["preset"])
-    knobs = block.get("knobs", {})
-    if not isinstance(knobs, dict):
-        raise ConfigError("must be a table", file=file, field=f"{where}.knobs")
-    label = str(block.get("label", preset))
+def _preset_instances(block: PresetBlock, file: str | None, where: str) -> list[InstanceSpec]:
+    label = block.label or block.preset
     out = []
     grid = itertools.product(
-        _listify(block.get("robots")),
-        _listify(block.get("tasks")),
-        _listify(block.get("orders")),
-        _listify(block.get("seeds", [0])),
+        _listify(block.robots), _listify(block.tasks), _listify(block.orders), _listify(block.seeds)
     )
     for robots, tasks, orders, seed in grid:
         for key, value in (("robots", robots), ("tasks", tasks), ("orders", orders)):
@@ -373,23 +438,22 @@ def _preset_instances(block: dict[str, Any], file: str | None, where: str) -> li
         parts += [f"o{orders}"] if orders is not None else []
         parts.append(f"s{seed}")
         options = {
-            "preset": preset,
+            "preset": block.preset,
             "robots": robots,
             "tasks": tasks,
             "orders": orders,
             "seed": seed,
-            **knobs,
+            **block.knobs,
         }
         out.append(InstanceSpec("-".join(parts), "preset", options))
     return out
 
 
 def _file_instances(
-    block: dict[str, Any], file: str | None, where: str, base: Path
+    block: FilesBlock, file: str | None, where: str, base: Path
 ) -> list[InstanceSpec]:
-    _no_unknown(block, {"files", "label"}, file, where)
     out = []
-    for pattern in _listify(block["files"]):
+    for pattern in _listify(block.files):
         pat = Path(str(pattern))
         candidates = (
             [pat] if pat.is_absolute() else [Path.cwd() / pat, base / pat, base.parent / pat]
@@ -410,63 +474,52 @@ def _file_instances(
     return out
 
 
-def _synthetic_instances(block: dict[str, Any], file: str | None, where: str) -> list[InstanceSpec]:
-    _no_unknown(block, {"synthetic", "seeds", "label"}, file, where)
-    kwargs = block["synthetic"]
-    if not isinstance(kwargs, dict):
-        raise ConfigError("must be a table", file=file, field=f"{where}.synthetic")
-    label = str(block.get("label", "synthetic"))
+def _synthetic_instances(block: SyntheticBlock, file: str | None, where: str) -> list[InstanceSpec]:
+    label = block.label or "synthetic"
     out = []
-    for seed in _listify(block.get("seeds", [0])):
+    for seed in _listify(block.seeds):
         _int(seed, file, f"{where}.seeds", minimum=0)
-        r, t = kwargs.get("robots", 2), kwargs.get("tasks", 5)
+        r, t = block.synthetic.get("robots", 2), block.synthetic.get("tasks", 5)
         out.append(
-            InstanceSpec(f"{label}-n{r}-m{t}-s{seed}", "synthetic", {**kwargs, "seed": seed})
+            InstanceSpec(
+                f"{label}-n{r}-m{t}-s{seed}", "synthetic", {**block.synthetic, "seed": seed}
+            )
         )
     return out
 
 
-def _parse_algorithms(
-    blocks: Any, file: str | None, runs: int, time_limit: float | None
-) -> tuple[AlgorithmSpec, ...]:
+def _solver_name(solver: str, file: str | None, where: str, fix: str | None = None) -> str:
     from easdst.solvers import SOLVERS, split_name
 
-    if not isinstance(blocks, list):
-        raise ConfigError("must be an array of tables", file=file, field="algorithms")
+    if split_name(solver)[0] not in SOLVERS:
+        raise ConfigError(
+            f"unknown solver {solver!r}",
+            file=file,
+            field=where,
+            fix=fix or "use one of " + ", ".join(SOLVERS),
+        )
+    return solver
+
+
+def _algorithms(
+    blocks: list[AlgorithmBlock], file: str | None, runs: int, time_limit: float | None
+) -> tuple[AlgorithmSpec, ...]:
+    from easdst.solvers import split_name
+
     out: list[AlgorithmSpec] = []
     for i, block in enumerate(blocks):
         where = f"algorithms[{i}]"
-        if not isinstance(block, dict) or "solver" not in block:
-            raise ConfigError("needs a solver", file=file, field=where, fix='solver = "apso"')
-        _no_unknown(
-            block,
-            {"solver", "name", "variants", "params", "grid", "runs", "time_limit"},
-            file,
-            where,
-        )
-        solver = str(block["solver"])
-        if split_name(solver)[0] not in SOLVERS:
-            raise ConfigError(
-                f"unknown solver {solver!r}",
-                file=file,
-                field=f"{where}.solver",
-                fix="use one of " + ", ".join(SOLVERS),
-            )
-        name = str(block.get("name", split_name(solver)[0].upper()))
+        solver = _solver_name(block.solver, file, f"{where}.solver")
+        name = block.name or split_name(solver)[0].upper()
         variants = tuple(
-            parse_variant(v, file=file, where=f"{where}.variants")
-            for v in _listify(block.get("variants", ["EA"]))
+            parse_variant(v, file=file, where=f"{where}.variants") for v in _listify(block.variants)
         )
-        params = dict(block.get("params", {}))
-        grid = block.get("grid", {})
-        if not isinstance(grid, dict):
-            raise ConfigError("must be a table of lists", file=file, field=f"{where}.grid")
-        alg_runs = _int(block.get("runs", runs), file, f"{where}.runs", minimum=1)
-        limit = _time(block.get("time_limit", time_limit), file, f"{where}.time_limit")
-        keys = sorted(grid)
-        for combo in itertools.product(*(_listify(grid[k]) for k in keys)):
+        alg_runs = block.runs if block.runs is not None else runs
+        limit = block.time_limit if "time_limit" in block.model_fields_set else time_limit
+        keys = sorted(block.grid)
+        for combo in itertools.product(*(_listify(block.grid[k]) for k in keys)):
             setting = ",".join(f"{k}={v}" for k, v in zip(keys, combo, strict=True))
-            merged = {**params, **dict(zip(keys, combo, strict=True))}
+            merged = {**block.params, **dict(zip(keys, combo, strict=True))}
             out.append(AlgorithmSpec(name, solver, setting, merged, variants, alg_runs, limit))
     keys_seen = [a.key for a in out]
     dupes = sorted({k for k in keys_seen if keys_seen.count(k) > 1})
@@ -480,33 +533,16 @@ def _parse_algorithms(
     return tuple(out)
 
 
-def _parse_reference(block: Any, file: str | None, base: Path) -> ReferencePolicy:
-    if not isinstance(block, dict):
-        raise ConfigError("must be a table", file=file, field="reference")
-    _no_unknown(
-        block,
-        {"solver", "time_limit", "params", "workers", "warm_start", "known"},
-        file,
-        "reference",
-    )
-    solver = str(block.get("solver", "none"))
-    if solver.lower() != "none":
-        from easdst.solvers import SOLVERS, split_name
-
-        if split_name(solver)[0] not in SOLVERS:
-            raise ConfigError(
-                f"unknown solver {solver!r}",
-                file=file,
-                field="reference.solver",
-                fix='use "cpsat", "milp" or "none"',
-            )
+def _reference(block: ReferenceBlock, file: str | None, base: Path) -> ReferencePolicy:
+    if block.solver.lower() != "none":
+        _solver_name(block.solver, file, "reference.solver", fix='use "cpsat", "milp" or "none"')
     return ReferencePolicy(
-        solver=solver,
-        time_limit=_time(block.get("time_limit", 10.0), file, "reference.time_limit"),
-        params=dict(block.get("params", {})),
-        workers=_int(block.get("workers", 1), file, "reference.workers", minimum=1),
-        warm_start=bool(block.get("warm_start", True)),
-        known=_known_path(block.get("known"), file, base),
+        solver=block.solver,
+        time_limit=block.time_limit,
+        params=dict(block.params),
+        workers=block.workers,
+        warm_start=block.warm_start,
+        known=_known_path(block.known, file, base),
     )
 
 
@@ -525,29 +561,7 @@ def _known_path(value: Any, file: str | None, base: Path) -> str | None:
     )
 
 
-# ----------------------------------------------------------------------------- checks
-def _no_unknown(block: dict[str, Any], known: set[str], file: str | None, where: str) -> None:
-    unknown = sorted(set(block) - known)
-    if unknown:
-        raise ConfigError(
-            f"unknown key(s) {', '.join(unknown)}",
-            file=file,
-            field=where or "(top level)",
-            fix="use " + ", ".join(sorted(known)),
-        )
-
-
 def _int(value: Any, file: str | None, where: str, *, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise ConfigError(f"must be an integer >= {minimum}, got {value!r}", file=file, field=where)
     return int(value)
-
-
-def _time(value: Any, file: str | None, where: str) -> float | None:
-    if value is None or value == "none":
-        return None
-    if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
-        raise ConfigError(
-            f"must be a positive number of seconds, got {value!r}", file=file, field=where
-        )
-    return float(value)

@@ -88,8 +88,8 @@ def _heuristic_row(
     runtime = sum(r.runtime_s for r in results) / len(results)
     executed = failures = None
     if energy == "unaware" and best is not None:
-        executed = best.stats.get("executed_makespan")
-        failures = best.stats.get("failures")
+        executed = best.execution.executed_makespan if best.execution else None
+        failures = best.execution.failures if best.execution else None
     ore = None
     if best is not None and reference:
         ore = relative_error(int(best.objective or 0), reference)

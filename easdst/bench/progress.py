@@ -1,4 +1,5 @@
-"""A rich progress display for ``easdst bench``: one bar per phase, with counts and ETA."""
+"""The one progress display of every study (``easdst bench``, ``swarm compare``, ``navigate
+study``): one rich bar per phase, with counts, failures and ETA."""
 
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ from rich.progress import (
 
 
 class BenchProgress:
-    """Bars for the phases ``instances``, ``references`` and ``runs``; counts failed runs."""
+    """One bar per phase (the benchmark's ``instances``, ``references``, ``runs``; a study's
+    own phases); counts the cases that failed (``failed_label`` says how)."""
 
     def __init__(self, console: Console | None = None) -> None:
         self.progress = Progress(
@@ -30,6 +32,7 @@ class BenchProgress:
             console=console,
         )
         self.tasks: dict[str, Any] = {}
+        self.labels: dict[str, str] = {}
         self.failed = 0
 
     def __enter__(self) -> BenchProgress:
@@ -39,12 +42,15 @@ class BenchProgress:
     def __exit__(self, *exc: object) -> None:
         self.progress.stop()
 
-    def start_phase(self, name: str, total: int, done: int = 0) -> None:
+    def start_phase(
+        self, name: str, total: int, done: int = 0, failed_label: str = "without schedule"
+    ) -> None:
         note = f"({done} resumed)" if done else ""
+        self.labels[name] = failed_label
         self.tasks[name] = self.progress.add_task(name, total=total, completed=done, note=note)
 
     def advance(self, name: str, failed: bool = False) -> None:
         if failed:
             self.failed += 1
-            self.progress.update(self.tasks[name], note=f"{self.failed} without schedule")
+            self.progress.update(self.tasks[name], note=f"{self.failed} {self.labels[name]}")
         self.progress.advance(self.tasks[name])

@@ -158,7 +158,7 @@ def _save_table(df: pd.DataFrame, name: str, out: Path) -> None:
     (tables / f"{name}.tex").write_text(latex_table(df))
 
 
-def _sections(rep: Report, out: Path) -> list[tuple[str, str, Any]]:
+def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[str, str, Any]]:
     """(title, text, payload) where payload is a DataFrame, a figure path or None."""
     meta = rep.meta
     secs: list[tuple[str, str, Any]] = []
@@ -228,7 +228,7 @@ def _sections(rep: Report, out: Path) -> list[tuple[str, str, Any]]:
         )
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    groups = sorted(runs["group"].unique()) if n else []
+    groups = sorted(runs["group"].unique()) if n and figures_too else []
     for group in groups:
         for title, fn in (
             ("EA versus EU: executed completion time (Fig 14, 17)", figures.completion_time),
@@ -267,13 +267,16 @@ def _header(meta: dict[str, str]) -> list[str]:
     ]
 
 
-def write_report(store_path: str | Path, out_dir: str | Path | None = None) -> tuple[Path, Report]:
-    """Write report.md, report.html, tables and figures; return the folder and the Report."""
+def write_report(
+    store_path: str | Path, out_dir: str | Path | None = None, *, figures_too: bool = True
+) -> tuple[Path, Report]:
+    """Write report.md, report.html, tables and figures (not with ``figures_too=False``, which
+    the tests use to compare tables fast); return the folder and the Report."""
     store_path = Path(store_path)
     out = Path(out_dir) if out_dir is not None else store_path.parent
     out.mkdir(parents=True, exist_ok=True)
     rep = build_report(store_path)
-    secs = _sections(rep, out)
+    secs = _sections(rep, out, figures_too)
     md = _header(rep.meta)
     body_html = [f"<h1>Benchmark report: {html.escape(rep.meta.get('name', '?'))}</h1>"]
     body_html += [f"<pre>{html.escape(chr(10).join(_header(rep.meta)[2:]))}</pre>"]

@@ -187,50 +187,41 @@ def _error_row(spec: RunSpec, config_hash: str, message: str) -> RunRow:
 
 def result_row(spec: RunSpec, config_hash: str, result: Result) -> RunRow:
     """The stored row of one solver result (objective only when a schedule was found)."""
-    stats = result.stats or {}
     row = _base_row(spec, config_hash, result.status)
     feasible = result.feasible and result.objective is not None
     row.objective = finite_or_none(result.objective) if feasible else None
     row.bound = finite_or_none(result.bound)
     row.runtime_s = float(result.runtime_s)
     row.message = result.message
-    planned = stats.get("planned_makespan")
+    execution = result.execution
+    planned = execution.planned_makespan if execution is not None else None
     row.planned_makespan = finite_or_none(planned if planned is not None else row.objective)
-    executed = stats.get("executed_makespan")
+    executed = execution.executed_makespan if execution is not None else None
     if executed is None and spec.variant.aware and feasible:
         executed = row.objective  # an EA plan is energy-feasible: it executes as planned
     row.executed_makespan = finite_or_none(executed)
-    failures = stats.get("failures")
-    row.failures = int(failures) if failures is not None else (0 if feasible else None)
-    row.evaluations = _opt_int(stats.get("evaluations"))
-    row.iterations = _opt_int(stats.get("iterations"))
-    history = {
-        k: list(stats[f"history_{k}"]) for k in ("best", "mean") if stats.get(f"history_{k}")
-    }
-    row.history = history or None
-    row.incumbents = incumbent_trace(stats)
+    if execution is not None:
+        row.failures = execution.failures
+    else:
+        row.failures = 0 if feasible else None
+    row.evaluations = result.evaluations
+    row.iterations = result.iterations
+    history = result.history
+    if history is not None:
+        row.history = {k: v for k, v in (("best", history.best), ("mean", history.mean)) if v}
+        row.history = row.history or None
+    row.incumbents = incumbent_trace(result.trace)
     if result.schedule is not None:
-        row.verified = 1 if stats.get("verified") else 0
+        row.verified = 1 if result.verified else 0
     return row
 
 
-def incumbent_trace(stats: dict[str, Any]) -> list[list[float]] | None:
-    """``[[seconds, objective], ...]`` of improving incumbents, if the solver recorded them.
-
-    Read from ``stats["incumbents"]`` (exact solvers' solution callbacks), else from a
-    heuristic's ``history_time`` (seconds at each iteration) next to ``history_best``.
-    """
-    trace = stats.get("incumbents") or stats.get("incumbent_trace")
-    if not trace and stats.get("history_time") and stats.get("history_best"):
-        trace = list(zip(stats["history_time"], stats["history_best"], strict=False))
+def incumbent_trace(trace: list[tuple[float, float]] | None) -> list[list[float]] | None:
+    """``[[seconds, objective], ...]`` of a result's incumbent trace (finite values only)."""
     if not trace:
         return None
     out = [[float(t), float(v)] for t, v in trace if v is not None and math.isfinite(float(v))]
     return out or None
-
-
-def _opt_int(value: Any) -> int | None:
-    return None if value is None else int(value)
 
 
 # ----------------------------------------------------------------------------- driver

@@ -49,11 +49,10 @@ def run(
     out: Path = typer.Option(Path("nav-out"), "-o", "--out", help="Output directory."),
 ) -> None:
     """Train and evaluate one method on one scenario; with the exact optimum for the gap."""
+    from easdst.bench.studies import add_navigation_run, navigation_rows
     from navigation.report import write_report
     from navigation.runner import run_one
-    from navigation.store import connect, read_runs, write_run
 
-    con = connect(out / "runs.sqlite")
     settings = (False, True) if both else (eh,)
     methods = [method] if method == "exact" else [method, "exact"]
     for m in methods:
@@ -70,14 +69,13 @@ def run(
                 exact_method=exact,
                 qtable_dir=out / "qtables",
             )
-            write_run(con, row)
+            add_navigation_run(out / "runs.sqlite", row)
             typer.echo(
                 f"{scenario} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
                 f"successes, path {row['avg_path_length']:.2f}, EH {row['avg_eh']:.2f}, "
                 f"mean reward {row['mean_total_reward']:.3f} ({time.perf_counter() - t0:.2f} s)"
             )
-    con.close()
-    report = write_report(read_runs(out / "runs.sqlite"), out)
+    report = write_report(navigation_rows(out / "runs.sqlite"), out)
     typer.echo(f"report: {report}")
 
 
@@ -87,28 +85,37 @@ def study(
     out: Path = typer.Option(Path("nav-study"), "-o", "--out", help="Output directory."),
     workers: int = typer.Option(0, help="Dask workers (0: the config's; 1: in-process)."),
     cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
+    resume: bool = typer.Option(
+        False, "--resume", help="continue the store in the output directory (same config)"
+    ),
 ) -> None:
     """Run a batch study and write its SQLite store and report."""
-    from rich.progress import Progress
+    import shlex
+    import sys
 
-    from easdst.bench.studies import run_navigation_study
+    from easdst.bench.progress import BenchProgress
+    from easdst.bench.studies import load_navigation_config, navigation_rows, run_navigation_study
     from navigation.report import write_report
-    from navigation.store import read_runs
-    from navigation.study import load_config, tasks_of
 
-    cfg = load_config(config)
+    cfg, text = load_navigation_config(config)
+    plan = cfg.plan()
     if workers:
-        cfg["workers"] = workers
+        plan["workers"] = workers
     t0 = time.perf_counter()
-    with Progress() as progress:
-        bar = progress.add_task("navigation runs", total=len(tasks_of(cfg)))
-
-        def tick(done, total, task):
-            progress.update(bar, completed=done, description=f"{task['scenario']} {task['method']}")
-
-        db = run_navigation_study(cfg, out, cache_dir=cache, progress=tick)
-    report = write_report(read_runs(db), out)
-    (out / "config.json").write_text(json.dumps(cfg, indent=1))
+    command = shlex.join(["easdst", *sys.argv[1:]])
+    with BenchProgress() as bar:
+        db = run_navigation_study(
+            cfg,
+            out,
+            workers=plan["workers"],
+            cache_dir=cache,
+            text=text,
+            resume=resume,
+            command=command,
+            progress=bar,
+        )
+    report = write_report(navigation_rows(db), out)
+    (out / "config.json").write_text(json.dumps(plan, indent=1))
     typer.echo(f"{db}, {report} ({time.perf_counter() - t0:.1f} s)")
 
 
@@ -122,17 +129,17 @@ def show(
     out: Path = typer.Option(None, "-o", "--out", help="Write a PNG instead of text."),
 ) -> None:
     """Print the grid (and one stored path) as text, or draw it to a PNG."""
+    from easdst.bench.studies import navigation_rows
     from navigation.cases import get_scenario
     from navigation.render import render_png, render_text
     from navigation.scenario import ScenarioError
-    from navigation.store import read_runs
 
     sc = get_scenario(scenario)
     paths: list = [[s] for s in sc.starts[start]] if sc.starts else []
     if store is not None:
         match = [
             r
-            for r in read_runs(store)
+            for r in navigation_rows(store)
             if (r["scenario"], r["method"], r["eh"]) == (scenario, method, eh)
         ]
         if not match:

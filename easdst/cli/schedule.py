@@ -78,7 +78,7 @@ def _summary_table(result: Any) -> Table:
         _seconds(result.objective),
         bound,
         f"{result.runtime_s:.2f}",
-        "yes" if result.stats.get("verified") else "-",
+        "yes" if result.verified else "-",
     )
     return table
 

@@ -137,20 +137,25 @@ def compare_cmd(
     config: Path = typer.Argument(..., help="study config (bench/swarm-*.toml)"),
     output: Path = typer.Option(..., "-o", "--output", help="directory for the results"),
     workers: int = typer.Option(1, help="Dask workers (1 = in process)"),
+    resume: bool = typer.Option(
+        False, "--resume", help="continue the store in the output directory (same config)"
+    ),
 ) -> None:
     """Run a study: every method on every instance, with sweeps; tables, trace and plots."""
-    from rich.progress import Progress
+    import shlex
+    import sys
 
-    from easdst.bench.studies import run_swarm_study
+    from easdst.bench.progress import BenchProgress
+    from easdst.bench.studies import load_swarm_config, run_swarm_study
     from formulation.distributed.report import markdown, write_report
-    from formulation.distributed.study import cases, load_config
 
-    cfg = load_config(config)
-    refs, runs = cases(cfg)
+    cfg, text = load_swarm_config(config)
     t0 = time.perf_counter()
-    with Progress(transient=True) as bar:
-        task = bar.add_task("swarm runs", total=len(refs) + len(runs))
-        rows = run_swarm_study(cfg, output, workers, progress=lambda _r: bar.advance(task))
+    command = shlex.join(["easdst", *sys.argv[1:]])
+    with BenchProgress() as bar:
+        rows = run_swarm_study(
+            cfg, output, workers, text=text, resume=resume, command=command, progress=bar
+        )
     write_report(rows, output)
     wall = time.perf_counter() - t0
     (output / "wall_time.txt").write_text(f"{wall:.1f} s, {len(rows)} runs, workers={workers}\n")

@@ -23,7 +23,7 @@ import numpy as np
 from easdst.compiled import CompiledInstance
 from easdst.decoder import common
 from easdst.decoder.reference import decode
-from easdst.result import Event, RobotSchedule, Schedule
+from easdst.result import Event, Execution, RobotSchedule, Schedule
 
 REACTIVE_THRESHOLD = 0.10
 
@@ -100,6 +100,28 @@ def execute_eu(
     plan = decode(compiled, common.check_particle(compiled, assign), priority, energy_aware=False)
     sequences = [rs.tasks() for rs in plan.schedule.robots]
     return run_reactive(compiled, sequences, Actuals(compiled), threshold)
+
+
+def plan_execution(
+    compiled: CompiledInstance,
+    assign: object,
+    priority: object | None,
+    planned_makespan: int,
+    *,
+    energy_aware: bool,
+) -> Execution:
+    """How a decoded plan executes: as planned (EA), or with the reactive rule (EU)."""
+    planned = int(planned_makespan)
+    if energy_aware:
+        return Execution(planned_makespan=planned, executed_makespan=planned)
+    executed = execute_eu(compiled, assign, priority)
+    return Execution(
+        planned_makespan=planned,
+        executed_makespan=int(executed.makespan),
+        failures=int(executed.failures),
+        completed=bool(executed.completed),
+        charges=int(executed.charges),
+    )
 
 
 def run_reactive(

@@ -6,7 +6,7 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.reference import Decoded
-from easdst.result import Result, Variant
+from easdst.result import Execution, History, Result, Variant
 
 
 def to_result(
@@ -20,6 +20,11 @@ def to_result(
     bound: int | None = None,
     stats: dict[str, Any] | None = None,
     status: str | None = None,
+    execution: Execution | None = None,
+    history: History | None = None,
+    trace: list[tuple[float, float]] | None = None,
+    iterations: int | None = None,
+    evaluations: int | None = None,
 ) -> Result:
     """A Result for a decoded particle.
 
@@ -29,7 +34,7 @@ def to_result(
     reason as the message.
     """
     if decoded.feasible:
-        return Result(
+        result = Result(
             solver=solver,
             variant=variant,
             status=status or "feasible",
@@ -40,15 +45,20 @@ def to_result(
             schedule=decoded.schedule,
             stats=dict(stats or {}),
             instance=compiled.name,
+            execution=execution,
         )
-    return Result(
-        solver=solver,
-        variant=variant,
-        status="infeasible",
-        runtime_s=runtime_s,
-        seed=seed,
-        bound=bound,
-        stats=dict(stats or {}),
-        instance=compiled.name,
-        message=f"no feasible particle found: {decoded.reason}",
-    )
+    else:
+        result = Result(
+            solver=solver,
+            variant=variant,
+            status="infeasible",
+            runtime_s=runtime_s,
+            seed=seed,
+            bound=bound,
+            stats=dict(stats or {}),
+            instance=compiled.name,
+            message=f"no feasible particle found: {decoded.reason}",
+        )
+    result.history, result.trace = history, trace
+    result.iterations, result.evaluations = iterations, evaluations
+    return result

@@ -19,7 +19,38 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from formulation.distributed.store import COLUMNS
+# The columns of summary.csv, in order (one per field of a study row; the trace is separate).
+COLUMNS = {
+    "study": "TEXT",
+    "instance": "TEXT",
+    "seed": "INTEGER",
+    "devices": "INTEGER",
+    "slots": "INTEGER",
+    "sweep": "TEXT",
+    "sweep_value": "REAL",
+    "method": "TEXT",
+    "rule": "TEXT",
+    "label": "TEXT",
+    "status": "TEXT",
+    "objective": "INTEGER",
+    "reference": "REAL",
+    "gap": "REAL",
+    "messages": "INTEGER",
+    "plan_messages": "INTEGER",
+    "gain_messages": "INTEGER",
+    "bytes": "INTEGER",
+    "rounds": "INTEGER",
+    "staleness": "REAL",
+    "belief_error": "REAL",
+    "overhead_energy": "INTEGER",
+    "observations": "INTEGER",
+    "brownouts": "INTEGER",
+    "dropped": "INTEGER",
+    "solve_s": "REAL",
+    "local_solve_median_s": "REAL",
+    "local_solve_max_s": "REAL",
+    "trace": "TEXT",
+}
 
 SUMMARY_COLUMNS = (
     "label",

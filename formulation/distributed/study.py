@@ -1,6 +1,10 @@
-"""``easdst swarm compare``: a TOML-configured study, run through Dask, stored in SQLite.
+"""The swarm study's config model, its cases and its row functions (``easdst swarm compare``).
 
-Config (``bench/swarm-*.toml``; every key optional except ``[instances].seeds``)::
+The study runs on the one study engine (:mod:`easdst.bench.engine`, application layer): it
+loads the TOML into :class:`SwarmStudyConfig`, runs the centralised references then the
+distributed cases (keys from :func:`case_key`) and stores every row in ``DIR/runs.sqlite``
+with ``--resume``. Config (``bench/swarm-*.toml``; every key optional except
+``[instances].seeds``)::
 
     name = "swarm-quick"
     methods = [["full", "mgm"], ["full", "dsa"], ["event", "mgm"], ["sensing", "dsa"]]
@@ -13,7 +17,7 @@ Config (``bench/swarm-*.toml``; every key optional except ``[instances].seeds``)
                     # forecast_error = [...] (every method, instances regenerated)
 
 Phase 1 solves the centralised reference of every instance, phase 2 runs every distributed
-case; each finished run is one row in ``DIR/runs.sqlite`` at once (:mod:`.store`). Cases are
+case; each finished run is one row in ``DIR/runs.sqlite`` at once. Cases are
 pure functions of their description (seeded DSA and noise, single-worker CP-SAT bounded by
 deterministic time), so ``--workers 1`` (in process) and a ``distributed.LocalCluster`` give
 the same numbers; only the wall times differ.
@@ -21,14 +25,15 @@ the same numbers; only the wall times differ.
 
 from __future__ import annotations
 
-import tomllib
+import hashlib
+import json
 from dataclasses import fields
-from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
 
-from formulation.distributed.algorithm import ConfigError, MethodConfig, run_distributed
+from formulation.distributed.algorithm import MethodConfig, run_distributed
 from formulation.distributed.centralised import solve_centralised
 from formulation.distributed.generator import generate
 from formulation.distributed.messages import PlanMessage, encode
@@ -43,109 +48,119 @@ DEFAULT_METHODS = (
     ("sensing", "dsa"),
     ("none", "dsa"),
 )
-_GENERATOR_KEYS = (
-    "devices",
-    "slots",
-    "subtasks_per_device",
-    "coupling",
-    "harvest",
-    "forecast_error",
-    "profile",
-    "radius",
-    "tx_energy_per_kib",
-    "obs_energy",
-)
 
 
-def load_config(path: str | Path) -> dict[str, Any]:
-    """Read a study config; errors name the file and the key."""
-    p = Path(path)
-    try:
-        cfg = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError("file not found", file=str(p), fix="check the path") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"not valid TOML ({exc})", file=str(p), fix="fix the TOML") from None
-    try:
-        cases(cfg)  # validate everything before running anything
-    except ConfigError as exc:
-        raise ConfigError(exc.detail, file=str(p), field=exc.field, fix=exc.fix) from None
-    return cfg
+class _Block(BaseModel):
+    model_config = ConfigDict(extra="forbid")
 
 
-def _algorithm_defaults(cfg: dict[str, Any]) -> dict[str, Any]:
-    known = {f.name for f in fields(MethodConfig)}
-    algo = dict(cfg.get("algorithm", {}))
-    bad = sorted(set(algo) - known)
-    if bad:
-        raise ConfigError(f"unknown key {bad[0]!r}", field="algorithm", fix=f"use {sorted(known)}")
-    return algo
+class InstanceKnobs(_Block):
+    """``[instances]``: generator knobs (:func:`formulation.distributed.generator.generate`)
+    shared by every instance, and the generator seeds (one instance each)."""
+
+    seeds: list[StrictInt] = Field(min_length=1)
+    devices: int | None = None
+    slots: int | None = None
+    subtasks_per_device: int | None = None
+    coupling: float | None = None
+    harvest: float | None = None
+    forecast_error: float | None = None
+    profile: str | None = None
+    radius: float | None = None
+    tx_energy_per_kib: int | None = None
+    obs_energy: int | None = None
+
+    def knobs(self) -> dict[str, Any]:
+        return self.model_dump(exclude={"seeds"}, exclude_none=True)
 
 
-def _instance_knobs(cfg: dict[str, Any]) -> tuple[dict[str, Any], list[int]]:
-    inst = dict(cfg.get("instances", {}))
-    seeds = inst.pop("seeds", None)
-    if not seeds or not all(isinstance(s, int) for s in seeds):
-        raise ConfigError(
-            "needs a list of integer seeds", field="instances.seeds", fix="seeds = [1]"
-        )
-    bad = sorted(set(inst) - set(_GENERATOR_KEYS))
-    if bad:
-        raise ConfigError(
-            f"unknown key {bad[0]!r}", field="instances", fix=f"use {list(_GENERATOR_KEYS)}"
-        )
-    return inst, seeds
+class CentralisedBlock(_Block):
+    """``[centralised]``: the reference solver and its time limit (s)."""
+
+    solver: Literal["cpsat", "milp"] = "cpsat"
+    time_limit: float = Field(default=60.0, gt=0)
 
 
-def cases(cfg: dict[str, Any]) -> tuple[list[dict], list[dict]]:
+class SweepBlock(_Block):
+    """``[sweep]``: one-parameter sweeps beside the base methods."""
+
+    period: list[StrictInt] = Field(default_factory=list)
+    sensing_noise: list[float] = Field(default_factory=list)
+    forecast_error: list[float] = Field(default_factory=list)
+
+
+class SwarmStudyConfig(_Block):
+    """A swarm study TOML file (module docstring). ``[algorithm]`` holds
+    :class:`~formulation.distributed.algorithm.MethodConfig` fields shared by every method."""
+
+    name: str = "swarm"
+    methods: list[tuple[str, str]] = Field(default_factory=lambda: list(DEFAULT_METHODS))
+    instances: InstanceKnobs
+    centralised: CentralisedBlock = Field(default_factory=CentralisedBlock)
+    algorithm: dict[str, Any] = Field(default_factory=dict)
+    sweep: SweepBlock = Field(default_factory=SweepBlock)
+
+    @model_validator(mode="after")
+    def _known_algorithm_keys(self) -> SwarmStudyConfig:
+        known = {f.name for f in fields(MethodConfig)}
+        bad = sorted(set(self.algorithm) - known)
+        if bad:
+            raise ValueError(f"unknown algorithm key {bad[0]!r} (use {sorted(known)})")
+        cases(self)  # every method setting is checked before anything runs
+        return self
+
+
+def cases(cfg: SwarmStudyConfig) -> tuple[list[dict], list[dict]]:
     """Expand a config into centralised cases and distributed cases (plain dicts)."""
-    knobs, seeds = _instance_knobs(cfg)
-    algo = _algorithm_defaults(cfg)
-    methods = [tuple(m) for m in cfg.get("methods", DEFAULT_METHODS)]
-    sweep = cfg.get("sweep", {})
-    central = dict(cfg.get("centralised", {}))
-    bad = sorted(set(sweep) - {"period", "sensing_noise", "forecast_error"})
-    if bad:
-        raise ConfigError(
-            f"unknown sweep {bad[0]!r}", field="sweep", fix="period, sensing_noise, forecast_error"
-        )
+    knobs, seeds = cfg.instances.knobs(), cfg.instances.seeds
+    algo = dict(cfg.algorithm)
+    central = cfg.centralised.model_dump()
     refs: list[dict] = []
     runs: list[dict] = []
 
     def add_instance(seed: int, sweep_name: str, value: float | None, extra: dict) -> dict:
         gen = {**knobs, **extra, "seed": seed}
         key = {"generator": gen, "sweep": sweep_name, "sweep_value": value}
-        refs.append({**key, "centralised": central, "study": cfg.get("name", "swarm")})
+        refs.append({**key, "centralised": central, "study": cfg.name})
         return key
 
     def add_run(key: dict, obs: str, rule: str, extra: dict) -> None:
         params = {**algo, **extra, "observation": obs, "rule": rule}
         MethodConfig(**params)  # validate now
-        runs.append({**key, "method": params, "study": cfg.get("name", "swarm")})
+        runs.append({**key, "method": params, "study": cfg.name})
 
     for seed in seeds:
         base = add_instance(seed, "base", None, {})
-        for obs, rule in methods:
+        for obs, rule in cfg.methods:
             add_run(base, obs, rule, {})
-        for p in sweep.get("period", []):
+        for p in cfg.sweep.period:
             add_run(
                 {**base, "sweep": "period", "sweep_value": float(p)},
                 "periodic",
                 "mgm",
                 {"period": int(p)},
             )
-        for eps in sweep.get("sensing_noise", []):
+        for eps in cfg.sweep.sensing_noise:
             add_run(
                 {**base, "sweep": "sensing_noise", "sweep_value": float(eps)},
                 "sensing",
                 "dsa",
                 {"sensing_noise": float(eps)},
             )
-        for err in sweep.get("forecast_error", []):
+        for err in cfg.sweep.forecast_error:
             key = add_instance(seed, "forecast_error", float(err), {"forecast_error": float(err)})
-            for obs, rule in methods:
+            for obs, rule in cfg.methods:
                 add_run(key, obs, rule, {})
     return refs, runs
+
+
+def case_key(case: dict) -> str:
+    """A case's identity in the run store: its instance, sweep point and method settings."""
+    ident = {k: case.get(k) for k in ("generator", "sweep", "sweep_value", "method")}
+    digest = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
+    method = case.get("method")
+    label = f"{method['observation']}/{method['rule']}" if method else "centralised"
+    return f"seed{case['generator']['seed']}|{case['sweep']}|{label}|{digest}"
 
 
 def _instance_row(case: dict, inst) -> dict:

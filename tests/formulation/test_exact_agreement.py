@@ -51,7 +51,7 @@ def test_cpsat_and_milp_prove_the_same_optimum(name: str, variant: str) -> None:
     assert cp.status == "optimal" and mip.status == "optimal"
     assert cp.objective == mip.objective == cp.bound == mip.bound
     for res in (cp, mip):
-        assert res.stats.get("verified") is True
+        assert res.verified is True
         assert verify(res.schedule, instance(name), VARIANTS[variant]).ok  # type: ignore[arg-type]
 
 

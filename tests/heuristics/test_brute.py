@@ -50,7 +50,7 @@ def test_brute_force_stops_at_its_time_limit():
     ci = synthetic(0, robots=4, tasks=11, deadline_slack=20)
     result = solve(ci, "brute", time_limit=0.0)
     assert result.status == "time_limit"
-    assert result.stats["evaluations"] < 4**11
+    assert result.evaluations < 4**11
 
 
 def test_brute_force_on_a_small_warehouse_instance_passes_verify():
@@ -63,4 +63,4 @@ def test_brute_force_on_a_small_warehouse_instance_passes_verify():
         assert verify(result.schedule, ci).ok
         assert result.objective <= solve(ci, "greedy").objective or not solve(ci, "greedy").feasible
     else:
-        assert result.status == "infeasible" and result.stats["evaluations"] == 2**7
+        assert result.status == "infeasible" and result.evaluations == 2**7

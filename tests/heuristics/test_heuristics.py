@@ -32,7 +32,8 @@ def tight():
 def _json_without_runtime(result: Result) -> str:
     data = result.to_dict()
     data.pop("runtime_s")  # wall-clock measurements are the only part allowed to differ
-    data["stats"].pop("history_time")
+    data["history"].pop("time_s")
+    data.pop("trace")  # (seconds, best) pairs: the same values, at other times
     return json.dumps(data, sort_keys=True, default=float)
 
 
@@ -41,8 +42,8 @@ def _json_without_runtime(result: Result) -> str:
 def test_every_heuristic_result_passes_verify(tight, solver: str, variant: Variant) -> None:
     result = solve(tight, solver, variant, seed=1, params=SMALL)
     assert result.status == "feasible"
-    assert result.stats["verified"] is True  # the registry ran easdst.verify on it
-    assert result.objective == result.stats["planned_makespan"]
+    assert result.verified is True  # the registry ran easdst.verify on it
+    assert result.objective == result.execution.planned_makespan
     assert result.variant == variant
 
 
@@ -57,45 +58,36 @@ def test_the_same_seed_gives_identical_json(tight, solver: str) -> None:
 @pytest.mark.parametrize("solver", HEURISTICS)
 def test_different_seeds_give_different_searches(tight, solver: str) -> None:
     runs = [solve(tight, solver, seed=s, params=SMALL) for s in spawn_seeds(5, 3)]
-    assert len({json.dumps(r.stats["history_mean"]) for r in runs}) == 3
+    assert len({json.dumps(r.history.mean) for r in runs}) == 3
 
 
 @pytest.mark.parametrize("solver", HEURISTICS)
-def test_stats_carry_history_and_counters(tight, solver: str) -> None:
+def test_results_carry_typed_history_and_counters(tight, solver: str) -> None:
     r = solve(tight, solver, seed=2, params={"population": 10, "iterations": 7, "stall": 0})
-    s = r.stats
-    for key in (
-        "iterations",
-        "evaluations",
-        "history_best",
-        "history_mean",
-        "planned_makespan",
-        "executed_makespan",
-        "failures",
-        "stop_reason",
-    ):
-        assert key in s
-    assert s["iterations"] == 7 and s["stop_reason"] == "iterations"
-    assert len(s["history_best"]) == len(s["history_mean"]) == 7
-    assert all(a >= b for a, b in zip(s["history_best"], s["history_best"][1:], strict=False))
-    assert s["history_best"][-1] == r.objective
-    assert s["executed_makespan"] == r.objective and s["failures"] == 0  # EA plan is executed
+    assert r.iterations == 7 and r.stats["stop_reason"] == "iterations"
+    assert r.evaluations is not None and r.evaluations >= 7
+    assert r.history is not None and len(r.history.best) == len(r.history.mean) == 7
+    assert all(a >= b for a, b in zip(r.history.best, r.history.best[1:], strict=False))
+    assert r.history.best[-1] == r.objective
+    assert r.trace is not None and [v for _, v in r.trace] == r.history.best
+    assert r.execution is not None and r.execution.planned_makespan == r.objective
+    assert r.execution.executed_makespan == r.objective and r.execution.failures == 0
 
 
 def test_evaluations_count_one_per_decoded_candidate(tight) -> None:
     p = {"population": 10, "iterations": 6, "stall": 0}
-    assert solve(tight, "pso", seed=0, params=p).stats["evaluations"] == 60
+    assert solve(tight, "pso", seed=0, params=p).evaluations == 60
     # GA: the elite is carried over, not re-evaluated
-    assert solve(tight, "ga", seed=0, params=p).stats["evaluations"] == 10 + 5 * 9
+    assert solve(tight, "ga", seed=0, params=p).evaluations == 10 + 5 * 9
     # APSO: one extra evaluation per iteration in the convergence state (elitist learning)
     r = solve(tight, "apso", seed=0, params=p)
-    assert r.stats["evaluations"] == 60 + r.stats["apso_states"]["convergence"]
+    assert r.evaluations == 60 + r.stats["apso_states"]["convergence"]
 
 
 @pytest.mark.parametrize("solver", HEURISTICS)
 def test_stall_rule_stops_at_the_first_run_of_identical_bests(tight, solver: str) -> None:
     r = solve(tight, solver, seed=3, params={"population": 10, "iterations": 500, "stall": 6})
-    best = r.stats["history_best"]
+    best = r.history.best
     assert r.stats["stop_reason"] == "stall"
     assert len(set(best[-6:])) == 1
     assert len(best) == 6 or best[-7] != best[-1]
@@ -105,7 +97,7 @@ def test_stall_rule_stops_at_the_first_run_of_identical_bests(tight, solver: str
 
 def test_a_time_limit_stops_the_search_and_stall_zero_disables_the_stall_rule(tight) -> None:
     r = solve(tight, "ga", seed=0, time_limit=1e-9, params={"stall": 0})
-    assert r.stats["stop_reason"] == "time_limit" and r.stats["iterations"] == 1
+    assert r.stats["stop_reason"] == "time_limit" and r.iterations == 1
     assert r.status == "feasible"
 
 
@@ -113,9 +105,9 @@ def test_a_time_limit_stops_the_search_and_stall_zero_disables_the_stall_rule(ti
 def test_eu_result_has_the_planned_schedule_and_the_executed_makespan(tight, solver) -> None:
     r = solve(tight, solver, Variant(energy="unaware"), seed=0, params=SMALL)
     assert r.variant.energy == "unaware"
-    assert r.objective == r.stats["planned_makespan"]
-    assert isinstance(r.stats["executed_makespan"], int)
-    assert r.stats["failures"] >= 0
+    assert r.objective == r.execution.planned_makespan
+    assert isinstance(r.execution.executed_makespan, int)
+    assert r.execution.failures >= 0
     assert r.schedule is not None
     assert not any(e.kind == "charge" for rs in r.schedule.robots for e in rs.events)
 
@@ -125,8 +117,8 @@ def test_reactive_execution_of_an_eu_plan_never_finishes_earlier_without_failure
     # before its planned makespan (SPEC section 5, EU).
     for seed in range(4):
         r = solve(tight, "ga", Variant(energy="unaware"), seed=seed, params=SMALL)
-        if r.stats["failures"] == 0:
-            assert r.stats["executed_makespan"] >= r.stats["planned_makespan"]
+        if r.execution.failures == 0:
+            assert r.execution.executed_makespan >= r.execution.planned_makespan
 
 
 @pytest.mark.parametrize("solver", ("apso", "pso"))
@@ -134,13 +126,13 @@ def test_printed_form_of_eq_20_runs_and_differs_from_the_standard_form(tight, so
     a = solve(tight, solver, seed=0, params={**SMALL, "form": "printed"})
     b = solve(tight, solver, seed=0, params={**SMALL, "form": "standard"})
     assert a.stats["form"] == "printed" and b.stats["form"] == "standard"
-    assert a.stats["history_mean"] != b.stats["history_mean"]
+    assert a.history.mean != b.history.mean
 
 
 def test_paper_ga_runs_without_elitism(tight) -> None:
     r = solve(tight, "ga", seed=0, params={**SMALL, "paper_ga": True, "stall": 0})
     assert r.stats["paper_ga"] is True
-    assert r.stats["evaluations"] == 20 * 12  # full replacement: every child evaluated
+    assert r.evaluations == 20 * 12  # full replacement: every child evaluated
 
 
 def test_greedy_warm_start_is_never_beaten_by_the_first_population_best(tight) -> None:
@@ -149,7 +141,7 @@ def test_greedy_warm_start_is_never_beaten_by_the_first_population_best(tight) -
     greedy = solve(tight, "greedy", seed=0)
     for solver in HEURISTICS:
         r = solve(tight, solver, seed=0, params={**SMALL, "seed_greedy": True})
-        assert r.stats["history_best"][0] <= greedy.objective
+        assert r.history.best[0] <= greedy.objective
     assert len(greedy_assignment(tight)) == tight.n_tasks
 
 

@@ -6,10 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+from easdst.bench.studies import load_navigation_config, navigation_rows
 from easdst.bench.studies import run_navigation_study as run_study
 from navigation.report import write_report
-from navigation.store import read_runs
-from navigation.study import load_config, tasks_of
+from navigation.study import tasks_of
 from tests import paths
 
 ROOT = paths.ROOT
@@ -41,7 +41,7 @@ def test_navigate_run_writes_one_store_row_per_run_and_a_report(tmp_path):
         cwd=tmp_path,
     )
     assert res.returncode == 0, res.stderr
-    rows = read_runs(out / "runs.sqlite")
+    rows = navigation_rows(out / "runs.sqlite")
     assert {(r["method"], r["eh"]) for r in rows} == {
         (m, e) for m in ("qlearning", "exact") for e in (False, True)
     }
@@ -63,11 +63,11 @@ def test_an_unknown_scenario_is_one_line_and_exit_status_2(tmp_path):
 
 
 def test_quick_study_runs_in_process_into_sqlite(tmp_path):
-    cfg = load_config(ROOT / "bench" / "navigation-quick.toml")
-    cfg["methods"] = ["qlearning", "exact"]  # PPO has its own rl-marked test
-    cfg["workers"] = 1
-    db = run_study(cfg, tmp_path, cache_dir=tmp_path / "cache")
-    rows = read_runs(db)
-    assert len(rows) == len(tasks_of(cfg)) == 8
+    cfg, _ = load_navigation_config(ROOT / "bench" / "navigation-quick.toml")
+    # PPO has its own rl-marked test
+    cfg.study.methods = ["qlearning", "exact"]
+    db = run_study(cfg, tmp_path, workers=1, cache_dir=tmp_path / "cache")
+    rows = navigation_rows(db)
+    assert len(rows) == len(tasks_of(cfg.plan())) == 8
     text = write_report(rows, tmp_path).read_text()
     assert text.count("\n| qlearning | EH |") == 2

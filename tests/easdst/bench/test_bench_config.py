@@ -67,7 +67,7 @@ def test_variant_labels_parse_to_the_named_variant():
 @pytest.mark.parametrize(
     ("changes", "field"),
     [
-        ({"runz": 3}, "(top level)"),
+        ({"runz": 3}, "runz"),
         ({"runs": 0}, "runs"),
         ({"algorithms": [{"solver": "nope"}]}, "algorithms[0].solver"),
         ({"instances": [{"preset": "paper-a", "synthetic": {}}]}, "instances[0]"),

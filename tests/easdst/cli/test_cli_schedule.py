@@ -31,7 +31,7 @@ def test_solve_writes_a_verified_result_and_check_accepts_it(instance_file, tmp_
     out = tmp_path / "sol.json"
     assert _run(["solve", str(instance_file), "--solver", "greedy", "-o", str(out)]) == 0
     result = Result.load(out)
-    assert result.status == "feasible" and result.stats["verified"]
+    assert result.status == "feasible" and result.verified
     assert "greedy" in capsys.readouterr().out
     assert _run(["check", str(instance_file), str(out)]) == 0
     assert "ok" in capsys.readouterr().out
@@ -60,7 +60,7 @@ def test_solve_eu_and_warm_start_and_brute(instance_file, tmp_path):
         == 0
     )
     result = Result.load(eu)
-    assert result.variant.energy == "unaware" and "executed_makespan" in result.stats
+    assert result.variant.energy == "unaware" and result.execution is not None
     warm = tmp_path / "warm.json"
     args = [
         "solve",

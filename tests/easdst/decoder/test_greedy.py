@@ -29,7 +29,7 @@ def test_greedy_passes_verify(seed, variant):
     report = verify(result.schedule, ci, variant)
     assert report.ok, report.errors
     assert report.makespan == result.objective
-    assert result.stats["verified"]
+    assert result.verified
 
 
 def test_greedy_gives_each_task_to_the_robot_that_finishes_it_first():
@@ -48,11 +48,10 @@ def test_greedy_gives_each_task_to_the_robot_that_finishes_it_first():
 def test_greedy_eu_reports_planned_and_executed_makespan():
     ci = synthetic(1, robots=2, tasks=8, orders=2, deadline_slack=20, battery=0.05)
     result = solve(ci, "greedy", Variant(energy="unaware"))
-    for key in ("planned_makespan", "executed_makespan", "failures"):
-        assert key in result.stats
-    assert result.stats["planned_makespan"] == result.objective
+    assert result.execution is not None and result.execution.failures >= 0
+    assert result.execution.planned_makespan == result.objective
     assert (
-        result.stats["planned_makespan"]
+        result.execution.planned_makespan
         == decode(ci, greedy_assignment(ci, False), energy_aware=False).makespan
     )
 

@@ -3,20 +3,26 @@
 from __future__ import annotations
 
 import json
-import sqlite3
+import tomllib
 
 import pytest
 
+from easdst.bench.engine import ConfigError
+from easdst.bench.studies import load_swarm_config, swarm_rows
 from easdst.bench.studies import run_swarm_study as run_study
 from easdst.cli import main
 from easdst.errors import InstanceError
-from formulation.distributed.algorithm import ConfigError
 from formulation.distributed.generator import generate
 from formulation.distributed.schema import instance_to_dict, load_instance, save_instance
-from formulation.distributed.study import cases, load_config
+from formulation.distributed.study import SwarmStudyConfig, cases
 from tests import paths
 
 QUICK = paths.BENCH / "swarm-quick.toml"
+
+
+def load_config(path):
+    return load_swarm_config(path)[0]
+
 
 TINY = """
 name = "tiny"
@@ -112,8 +118,9 @@ def test_study_writes_one_store_row_per_run_and_the_report(tmp_path):
     out = tmp_path / "out"
     main(["swarm", "compare", str(cfg), "-o", str(out)])
     refs, runs = cases(load_config(cfg))
-    with sqlite3.connect(out / "runs.sqlite") as conn:
-        rows = conn.execute("SELECT method, gap, brownouts, bytes FROM runs").fetchall()
+    rows = [
+        (r["method"], r["gap"], r["brownouts"], r["bytes"]) for r in swarm_rows(out / "runs.sqlite")
+    ]
     assert len(rows) == len(refs) + len(runs)
     assert all(r[2] == 0 for r in rows)
     assert {r[0] for r in rows} == {"centralised", "full", "sensing", "periodic"}
@@ -126,9 +133,7 @@ def test_study_writes_one_store_row_per_run_and_the_report(tmp_path):
 
 @pytest.mark.slow
 def test_dask_cluster_and_in_process_give_the_same_numbers(tmp_path):
-    import tomllib
-
-    cfg = tomllib.loads(TINY)
+    cfg = SwarmStudyConfig.model_validate(tomllib.loads(TINY))
     keys = ("label", "objective", "gap", "messages", "bytes", "rounds", "belief_error")
 
     def numbers(workers: int) -> list[tuple]:
