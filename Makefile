@@ -3,9 +3,10 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-EXTRAS ?= dev,rl
+EXTRAS ?= dev,rl,notebooks,ros,docs
+SITE ?= build/site
 
-.PHONY: venv demo test test-fast lint format clean
+.PHONY: venv demo test test-fast lint format clean lab docs docs-serve
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -27,7 +28,18 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-test: $(STAMP) lint
+# The documentation site, warnings as errors (a broken reference or docstring fails the build).
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --quiet --site-dir $(SITE)
+
+docs-serve: $(STAMP)
+	$(BIN)/mkdocs serve
+
+# JupyterLab on the notebooks (installed by the notebooks extra).
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks/
+
+test: $(STAMP) lint docs
 	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -p no:cacheprovider
 
 test-fast: $(STAMP)
