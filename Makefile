@@ -30,10 +30,10 @@ format: $(STAMP)
 
 # The documentation site, warnings as errors (a broken reference or docstring fails the build).
 docs: $(STAMP)
-	$(BIN)/mkdocs build --strict --quiet --site-dir $(SITE)
+	DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict --quiet --site-dir $(SITE)
 
 docs-serve: $(STAMP)
-	$(BIN)/mkdocs serve
+	DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs serve
 
 # JupyterLab on the notebooks (installed by the notebooks extra).
 lab: $(STAMP)

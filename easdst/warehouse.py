@@ -306,7 +306,7 @@ class PathPlanner:
     def all_paths(self, points: np.ndarray) -> list[list[Path]]:
         """Shortest path between every ordered pair of ``points`` (shape (p, 2)).
 
-        ``result[i][j]`` runs from points[i] to points[j]; result[j][i] is its reverse.
+        ``result[i][j]`` runs from ``points[i]`` to ``points[j]``; ``result[j][i]`` is its reverse.
         """
         pts = np.asarray(points, float).reshape(-1, 2)
         p, n = len(pts), len(self._corners)
