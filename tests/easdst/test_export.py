@@ -27,12 +27,15 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 NS_PER_DS = 100_000_000
 
 
-@pytest.fixture(scope="module")
-def planned():
-    """A small shipped instance whose greedy plan charges (so every event kind but wait shows)."""
+@pytest.fixture(scope="module", params=["greedy", "cpsat"])
+def planned(request):
+    """A small shipped instance whose plans charge: greedy's, and CP-SAT's optimum, which also
+    waits (so every event kind shows)."""
     compiled = load_compiled(ROOT / "instances" / "small" / "charge-r2-t4-s5.json")
-    result = solve(compiled, "greedy")
-    assert any(e.kind == "charge" for r in result.schedule.robots for e in r.events)
+    limits = {"max_deterministic_time": 5.0} if request.param == "cpsat" else {}
+    result = solve(compiled, request.param, params=limits)
+    kinds = {e.kind for r in result.schedule.robots for e in r.events}
+    assert "charge" in kinds and (request.param == "greedy" or "wait" in kinds)
     return compiled, result
 
 
