@@ -9,11 +9,14 @@ One paper-like instance small enough for a proven optimum: the paper warehouse, 
 * with APSO, PSO and GA at the study's settings (S = 100, 100 iterations, stop after 15 equal
   bests), EA and EU, over a few seeds.
 
-It prints one table (objective, ORE against the proven optimum of the same energy mode,
-runtime, executed makespan of the EU plan under the reactive 10 % rule and its depletion
+It runs through the benchmark's own engine (:func:`easdst.bench.runner.run_benchmark` on the
+embedded config :func:`demo_config`: references first, then every heuristic run, one row each
+in ``results/demo/results.sqlite``; every schedule passes :func:`easdst.verify.verify`), then
+prints one table from the store (objective, ORE against the proven optimum of the same energy
+mode, runtime, executed makespan of the EU plan under the reactive 10 % rule and its depletion
 failures) and writes, under ``results/demo/``: the map PNG, the Gantt charts of the optimum and
-of the best heuristic, and ``report.md``. Every schedule passes :func:`easdst.verify.verify`
-(through :func:`easdst.solvers.solve`).
+of the best heuristic (re-solved from the stored seed: the store keeps numbers, not schedules),
+and ``report.md``. ``easdst report results/demo/results.sqlite`` gives the full report.
 """
 
 from __future__ import annotations
@@ -23,9 +26,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from easdst.bench.config import BenchConfig, parse_config
+from easdst.bench.runner import run_benchmark
+from easdst.bench.store import ReferenceRow, ResultStore
 from easdst.compile import compile_instance
 from easdst.compiled import CompiledInstance
 from easdst.decoder import execute_eu
+from easdst.errors import ScheduleBug
 from easdst.generate import generate
 from easdst.instance import save_instance
 from easdst.metrics import relative_error
@@ -70,39 +77,94 @@ def build_instance() -> tuple[Any, CompiledInstance]:
     return inst, compile_instance(inst)
 
 
-def _exact(ci: CompiledInstance, energy: str, time_limit: float) -> Result:
-    return solve(ci, "cpsat", Variant("fixed", "full", energy), time_limit=time_limit, seed=0)  # type: ignore[arg-type]
+VARIANTS = {
+    "aware": Variant("fixed", "full", "aware"),
+    "unaware": Variant("fixed", "full", "unaware"),
+}
+
+
+def demo_config(runs: int, time_limit: float) -> BenchConfig:
+    """The embedded benchmark config of the demo: one instance, CP-SAT references, the study's
+    three heuristics at paper settings in EA and EU, ``runs`` runs each."""
+    knobs = {k: v for k, v in DEMO_INSTANCE.items() if k not in ("preset", "robots", "tasks")}
+    knobs.pop("orders")
+    knobs.pop("seed")
+    return parse_config(
+        {
+            "name": "demo",
+            "description": "easdst demo: the main job on an embedded default",
+            "seed": 0,
+            "runs": runs,
+            "reference": {"solver": "cpsat", "time_limit": time_limit, "warm_start": True},
+            "instances": [
+                {
+                    "preset": DEMO_INSTANCE["preset"],
+                    "robots": DEMO_INSTANCE["robots"],
+                    "tasks": DEMO_INSTANCE["tasks"],
+                    "orders": DEMO_INSTANCE["orders"],
+                    "seeds": [DEMO_INSTANCE["seed"]],
+                    "knobs": knobs,
+                    "label": "demo",
+                }
+            ],
+            "algorithms": [
+                {"solver": name, "variants": ["fixed/full/EA", "fixed/EU"], "params": PAPER_PARAMS}
+                for name in HEURISTICS
+            ],
+        }
+    )
+
+
+def _exact_row(ref: ReferenceRow, energy: str, ci: CompiledInstance, time_limit: float) -> DemoRow:
+    """A reference row, with its schedule re-solved (deterministic) for the Gantt chart and
+    the EU execution."""
+    res = solve(ci, "cpsat", VARIANTS[energy], time_limit=time_limit, seed=0)
+    executed = failures = None
+    if energy == "unaware" and res.schedule is not None:
+        run = execute_eu(ci, res.schedule.assignment(ci.n_tasks))
+        executed, failures = run.makespan, run.failures
+    return DemoRow(
+        "cpsat",
+        energy,
+        ref.objective,
+        ref.objective,
+        0.0 if ref.proven else None,
+        ref.runtime_s,
+        executed,
+        failures,
+        res,
+    )
 
 
 def _heuristic_row(
-    ci: CompiledInstance, name: str, energy: str, runs: int, reference: int | None
+    runs: list[dict[str, Any]], ci: CompiledInstance, name: str, energy: str, reference: int | None
 ) -> DemoRow:
-    results = [
-        solve(ci, name, Variant("fixed", "full", energy), seed=k, params=dict(PAPER_PARAMS))  # type: ignore[arg-type]
-        for k in range(runs)
-    ]
-    feasible = [r for r in results if r.objective is not None and r.feasible]
-    best = min(feasible, key=lambda r: r.objective or 0) if feasible else None
-    values = [int(r.objective) for r in feasible if r.objective is not None]
+    feasible = [r for r in runs if r["objective"] is not None]
+    best = min(feasible, key=lambda r: (r["objective"], r["key"])) if feasible else None
+    values = [int(r["objective"]) for r in feasible]
     mean = sum(values) / len(values) if values else None
-    runtime = sum(r.runtime_s for r in results) / len(results)
+    runtime = sum(r["runtime_s"] for r in runs) / len(runs)
     executed = failures = None
     if energy == "unaware" and best is not None:
-        executed = best.execution.executed_makespan if best.execution else None
-        failures = best.execution.failures if best.execution else None
+        executed, failures = best["executed_makespan"], best["failures"]
     ore = None
     if best is not None and reference:
-        ore = relative_error(int(best.objective or 0), reference)
+        ore = relative_error(int(best["objective"]), reference)
+    result = None
+    if best is not None:  # the same seed and params give the same schedule
+        result = solve(ci, name, VARIANTS[energy], seed=int(best["seed"]), params=best["params"])
+        if result.objective != best["objective"]:
+            raise ScheduleBug(f"{name} re-run of {best['key']} gave {result.objective}")
     return DemoRow(
         name,
         energy,
-        int(best.objective) if best and best.objective is not None else None,
+        int(best["objective"]) if best else None,
         mean,
         ore,
         runtime,
         executed,
         failures,
-        best,
+        result,
     )
 
 
@@ -129,40 +191,35 @@ def run_demo(
         f"{ci.n_chargers} charger (capacity {int(ci.capacity[0])}), batteries "
         f"{DEMO_INSTANCE['battery_wh']} Wh"
     )
+    store_path = out_dir / "results.sqlite"
+    for stale in out_dir.glob("results.sqlite*"):  # the demo always starts afresh
+        stale.unlink()
+    config = demo_config(runs, time_limit)
+    with con.status(f"CP-SAT references (EA, EU), then APSO, PSO, GA x EA, EU x {runs} runs..."):
+        run_benchmark(config, store_path, workers=1, command="easdst demo")
+    with ResultStore.open(store_path) as store:
+        refs = store.references()
+        stored = store.runs()
+    instance_id = config.instances[0].id
     rows: list[DemoRow] = []
     exact: dict[str, Result] = {}
-    with con.status("CP-SAT: proving the optima (EA and EU)..."):
-        for energy in ("aware", "unaware"):
-            res = _exact(ci, energy, time_limit)
-            exact[energy] = res
-            executed = failures = None
-            if energy == "unaware" and res.schedule is not None:
-                run = execute_eu(ci, res.schedule.assignment(ci.n_tasks))
-                executed, failures = run.makespan, run.failures
-            rows.append(
-                DemoRow(
-                    "cpsat",
-                    energy,
-                    res.objective,
-                    res.objective,
-                    0.0 if res.status == "optimal" else None,
-                    res.runtime_s,
-                    executed,
-                    failures,
-                    res,
-                )
-            )
+    for energy, variant in VARIANTS.items():
+        row = _exact_row(refs[(instance_id, variant.label())], energy, ci, time_limit)
+        assert row.result is not None
+        exact[energy] = row.result
+        rows.append(row)
     for name in HEURISTICS:
-        for energy in ("aware", "unaware"):
-            with con.status(
-                f"{name.upper()} ({'EA' if energy == 'aware' else 'EU'}), {runs} runs..."
-            ):
-                ref = exact[energy].objective if exact[energy].status == "optimal" else None
-                rows.append(_heuristic_row(ci, name, energy, runs, ref))
+        for energy, variant in VARIANTS.items():
+            ref = refs[(instance_id, variant.label())]
+            mine = [r for r in stored if r["solver"] == name and r["variant"] == variant.label()]
+            rows.append(
+                _heuristic_row(mine, ci, name, energy, ref.objective if ref.proven else None)
+            )
     _print_table(con, rows, runs)
     _write_files(out_dir, ci, rows, exact, runs, time.perf_counter() - t0, plot_gantt)
     con.print(
-        f"\nWrote {out_dir}/: map.png, gantt-optimum.png, gantt-best-heuristic.png, report.md"
+        f"\nWrote {out_dir}/: results.sqlite, map.png, gantt-optimum.png, "
+        "gantt-best-heuristic.png, report.md"
     )
     con.print(
         "\n[bold]Bigger runs[/]:\n"
