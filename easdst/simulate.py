@@ -159,13 +159,14 @@ def replay_plan(
     compiled: CompiledInstance, plan: Schedule, actuals: Actuals | None = None
 ) -> Executed:
     """Replay an energy-aware plan as planned (module docstring); deterministic by default."""
-    ci = compiled
-    actuals = actuals or Actuals(ci)
-    slot_of = _charge_slots(plan, ci)
+    actuals = actuals or Actuals(compiled)
+    slot_of = _charge_slots(plan, compiled)
     order = sorted((ev.start, rs.robot, i) for rs in plan.robots for i, ev in enumerate(rs.events))
     planned = {rs.robot: rs.events for rs in plan.robots}
-    state = {r: (int(ci.start_node[r]), 0, int(ci.e0[r])) for r in range(ci.n_robots)}
-    done: dict[int, list[Event]] = {r: [] for r in range(ci.n_robots)}
+    state = {
+        r: (int(compiled.start_node[r]), 0, int(compiled.e0[r])) for r in range(compiled.n_robots)
+    }
+    done: dict[int, list[Event]] = {r: [] for r in range(compiled.n_robots)}
     slot_free: dict[tuple[int, int], int] = {}
     failed: list[int] = []
     for _, r, i in order:
@@ -182,12 +183,12 @@ def replay_plan(
         elif ev.kind == "task":
             o = int(ev.task)  # type: ignore[arg-type]
             duration, spent, gained = actuals.task(r, o)
-            pick, drop = int(ci.pick_node[o]), int(ci.drop_node[o])
+            pick, drop = int(compiled.pick_node[o]), int(compiled.drop_node[o])
             step = [
                 Event("task", time, time + duration, energy, energy - spent + gained, pick, drop, o)
             ]
         else:
-            step = _replay_charge(ci, ev, r, i, time, energy, slot_of, slot_free)
+            step = _replay_charge(compiled, ev, r, i, time, energy, slot_of, slot_free)
         ok = _until_depleted(step)
         done[r].extend(ok)
         if ok:
@@ -199,12 +200,14 @@ def replay_plan(
             )
         if len(ok) < len(step):
             failed.append(r)
-    schedule = Schedule([RobotSchedule(r, done[r]) for r in range(ci.n_robots)])
-    return summarise(ci, schedule, failed, sum(e.kind == "charge" for r in done for e in done[r]))
+    schedule = Schedule([RobotSchedule(r, done[r]) for r in range(compiled.n_robots)])
+    return summarise(
+        compiled, schedule, failed, sum(e.kind == "charge" for r in done for e in done[r])
+    )
 
 
 def _replay_charge(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     ev: Event,
     r: int,
     i: int,
@@ -215,14 +218,14 @@ def _replay_charge(
 ) -> list[Event]:
     """Wait for the planned slot to be really free, then charge to the planned level."""
     c = int(ev.charger)  # type: ignore[arg-type]
-    at = int(ci.charger_node[c])
+    at = int(compiled.charger_node[c])
     key = (c, slot_of.get((r, i), -1))
     begin = max(time, slot_free.get(key, 0)) if key[1] >= 0 else time
     step: list[Event] = []
     if begin > time:
         step.append(Event("wait", time, begin, energy, energy, at, at, None, c))
-    target = min(max(ev.energy_after, energy), int(ci.e_max[r]))
-    end = begin + ci.charge_time(c, target - energy)
+    target = min(max(ev.energy_after, energy), int(compiled.e_max[r]))
+    end = begin + compiled.charge_time(c, target - energy)
     step.append(Event("charge", begin, end, energy, target, at, at, None, c))
     if key[1] >= 0:
         slot_free[key] = end

@@ -139,7 +139,7 @@ def _where(robot: int, index: int) -> str:
 
 
 def _check_structure(
-    schedule: Schedule, ci: CompiledInstance, errors: list[str]
+    schedule: Schedule, compiled: CompiledInstance, errors: list[str]
 ) -> list[RobotSchedule]:
     """Robot ids valid and unique, event kinds known, the fields each kind needs in range.
 
@@ -148,14 +148,16 @@ def _check_structure(
     seen: set[int] = set()
     good: list[RobotSchedule] = []
     for rs in schedule.robots:
-        if not 0 <= rs.robot < ci.n_robots:
-            errors.append(f"[schedule] robot {rs.robot}: no such robot (0..{ci.n_robots - 1})")
+        if not 0 <= rs.robot < compiled.n_robots:
+            errors.append(
+                f"[schedule] robot {rs.robot}: no such robot (0..{compiled.n_robots - 1})"
+            )
             continue
         if rs.robot in seen:
             errors.append(f"[schedule] robot {rs.robot}: listed more than once")
             continue
         seen.add(rs.robot)
-        problems = [_event_problem(ev, ci) for ev in rs.events]
+        problems = [_event_problem(ev, compiled) for ev in rs.events]
         for i, problem in enumerate(problems):
             if problem:
                 errors.append(f"[schedule] {_where(rs.robot, i)}: {problem}")
@@ -164,47 +166,47 @@ def _check_structure(
     return good
 
 
-def _event_problem(ev: Event, ci: CompiledInstance) -> str | None:
+def _event_problem(ev: Event, compiled: CompiledInstance) -> str | None:
     if ev.kind not in EVENT_KINDS:
         return f"unknown kind {ev.kind!r} (use one of {', '.join(EVENT_KINDS)})"
     if ev.kind == "travel":
         for name in ("from_node", "to_node"):
             value = getattr(ev, name)
-            if value is None or not 0 <= value < ci.n_nodes:
-                return f"travel needs {name} in 0..{ci.n_nodes - 1}, got {value}"
-    if ev.kind == "task" and (ev.task is None or not 0 <= ev.task < ci.n_tasks):
-        return f"task event needs task in 0..{ci.n_tasks - 1}, got {ev.task}"
-    if ev.kind == "charge" and (ev.charger is None or not 0 <= ev.charger < ci.n_chargers):
-        return f"charge event needs charger in 0..{ci.n_chargers - 1}, got {ev.charger}"
-    if ev.kind == "wait" and ev.charger is not None and not 0 <= ev.charger < ci.n_chargers:
+            if value is None or not 0 <= value < compiled.n_nodes:
+                return f"travel needs {name} in 0..{compiled.n_nodes - 1}, got {value}"
+    if ev.kind == "task" and (ev.task is None or not 0 <= ev.task < compiled.n_tasks):
+        return f"task event needs task in 0..{compiled.n_tasks - 1}, got {ev.task}"
+    if ev.kind == "charge" and (ev.charger is None or not 0 <= ev.charger < compiled.n_chargers):
+        return f"charge event needs charger in 0..{compiled.n_chargers - 1}, got {ev.charger}"
+    if ev.kind == "wait" and ev.charger is not None and not 0 <= ev.charger < compiled.n_chargers:
         return f"wait event names charger {ev.charger}, which does not exist"
     return None
 
 
 # --------------------------------------------------------------------------- rules
-def _check_coverage(schedule: Schedule, ci: CompiledInstance, errors: list[str]) -> None:
+def _check_coverage(schedule: Schedule, compiled: CompiledInstance, errors: list[str]) -> None:
     """Each task exactly once (Eq 4)."""
     done: dict[int, list[int]] = defaultdict(list)
     for rs in schedule.robots:
         for ev in rs.events:
             if ev.kind == "task" and ev.task is not None:
                 done[ev.task].append(rs.robot)
-    for o in range(ci.n_tasks):
+    for o in range(compiled.n_tasks):
         if o not in done:
             errors.append(f"[coverage] task {o}: not performed by any robot")
         elif len(done[o]) > 1:
             errors.append(f"[coverage] task {o}: performed {len(done[o])} times (robots {done[o]})")
 
 
-def _check_contiguity(rs: RobotSchedule, ci: CompiledInstance, errors: list[str]) -> None:
+def _check_contiguity(rs: RobotSchedule, compiled: CompiledInstance, errors: list[str]) -> None:
     """Events start at 0 at the start node and follow each other in time and place."""
-    node = int(ci.start_node[rs.robot])
+    node = int(compiled.start_node[rs.robot])
     time = 0
     for i, ev in enumerate(rs.events):
         where = _where(rs.robot, i)
         if ev.start != time:
             errors.append(f"[contiguity] {where}: starts at {ev.start} ds, previous end is {time}")
-        begin, finish = _event_nodes(ev, ci, node)
+        begin, finish = _event_nodes(ev, compiled, node)
         if begin != node:
             errors.append(
                 f"[contiguity] {where}: {ev.kind} starts at node {begin}, robot is at node {node}"
@@ -212,20 +214,20 @@ def _check_contiguity(rs: RobotSchedule, ci: CompiledInstance, errors: list[str]
         node, time = finish, ev.end
 
 
-def _event_nodes(ev: Event, ci: CompiledInstance, node: int) -> tuple[int, int]:
+def _event_nodes(ev: Event, compiled: CompiledInstance, node: int) -> tuple[int, int]:
     """Node where an event starts and where it ends (``node``: where the robot stands)."""
     if ev.kind == "travel":
         return int(ev.from_node), int(ev.to_node)  # type: ignore[arg-type]
     if ev.kind == "task":
-        return int(ci.pick_node[ev.task]), int(ci.drop_node[ev.task])
+        return int(compiled.pick_node[ev.task]), int(compiled.drop_node[ev.task])
     if ev.kind == "charge":
-        at = int(ci.charger_node[ev.charger])
+        at = int(compiled.charger_node[ev.charger])
         return at, at
     at = node if ev.from_node is None else int(ev.from_node)  # wait
     return at, at
 
 
-def _check_durations(rs: RobotSchedule, ci: CompiledInstance, errors: list[str]) -> None:
+def _check_durations(rs: RobotSchedule, compiled: CompiledInstance, errors: list[str]) -> None:
     """Durations at least the compiled times; charges at least ceil(amount / rate)."""
     for i, ev in enumerate(rs.events):
         where = _where(rs.robot, i)
@@ -234,13 +236,13 @@ def _check_durations(rs: RobotSchedule, ci: CompiledInstance, errors: list[str])
             errors.append(f"[duration] {where}: ends at {ev.end} before it starts at {ev.start}")
             continue
         if ev.kind == "travel":
-            need = int(ci.leg_time[ev.from_node, ev.to_node])
+            need = int(compiled.leg_time[ev.from_node, ev.to_node])
             what = f"leg {ev.from_node}->{ev.to_node}"
         elif ev.kind == "task":
-            need = int(ci.task_time[ev.task])
+            need = int(compiled.task_time[ev.task])
             what = f"task {ev.task}"
         elif ev.kind == "charge":
-            need = ci.charge_time(int(ev.charger), ev.energy_after - ev.energy_before)  # type: ignore[arg-type]
+            need = compiled.charge_time(int(ev.charger), ev.energy_after - ev.energy_before)  # type: ignore[arg-type]
             what = f"charging {ev.energy_after - ev.energy_before} mJ at charger {ev.charger}"
         else:
             continue
@@ -249,12 +251,12 @@ def _check_durations(rs: RobotSchedule, ci: CompiledInstance, errors: list[str])
 
 
 def _check_energy(
-    rs: RobotSchedule, ci: CompiledInstance, variant: Variant, errors: list[str]
+    rs: RobotSchedule, compiled: CompiledInstance, variant: Variant, errors: list[str]
 ) -> None:
     """Exact bookkeeping, energy >= 0, reserve after each task (Eq 16), charge bounds (Eq 9)."""
     r = rs.robot
-    energy = int(ci.e0[r])
-    e_max = int(ci.e_max[r])
+    energy = int(compiled.e0[r])
+    e_max = int(compiled.e_max[r])
     for i, ev in enumerate(rs.events):
         where = _where(r, i)
         if ev.energy_before != energy:
@@ -262,7 +264,7 @@ def _check_energy(
                 f"[energy] {where}: starts with {ev.energy_before} mJ, previous state is {energy}"
             )
         before, after = ev.energy_before, ev.energy_after
-        expected = _expected_after(ev, ci)
+        expected = _expected_after(ev, compiled)
         if expected is not None and after != expected:
             errors.append(
                 f"[energy] {where}: {ev.kind} ends with {after} mJ, bookkeeping gives {expected}"
@@ -280,27 +282,29 @@ def _check_energy(
                 )
         if min(before, after) < 0:
             errors.append(f"[energy] {where}: battery below 0 ({min(before, after)} mJ)")
-        if ev.kind == "task" and after < int(ci.reserve[ev.task]):
+        if ev.kind == "task" and after < int(compiled.reserve[ev.task]):
             errors.append(
                 f"[energy] {where}: task {ev.task} leaves {after} mJ, below its reserve "
-                f"{int(ci.reserve[ev.task])} mJ (Eq 16)"
+                f"{int(compiled.reserve[ev.task])} mJ (Eq 16)"
             )
         energy = after
 
 
-def _expected_after(ev: Event, ci: CompiledInstance) -> int | None:
+def _expected_after(ev: Event, compiled: CompiledInstance) -> int | None:
     before = ev.energy_before
     if ev.kind == "travel":
         a, b = ev.from_node, ev.to_node
-        return before - int(ci.leg_energy[a, b]) + int(ci.leg_harvest[a, b])
+        return before - int(compiled.leg_energy[a, b]) + int(compiled.leg_harvest[a, b])
     if ev.kind == "task":
-        return before - int(ci.task_energy[ev.task]) + int(ci.task_harvest[ev.task])
+        return before - int(compiled.task_energy[ev.task]) + int(compiled.task_harvest[ev.task])
     if ev.kind == "wait":
         return before
     return None
 
 
-def _check_capacity(robots: list[RobotSchedule], ci: CompiledInstance, errors: list[str]) -> None:
+def _check_capacity(
+    robots: list[RobotSchedule], compiled: CompiledInstance, errors: list[str]
+) -> None:
     """At most capacity[c] robots charge at charger c at any instant (SPEC section 4, rule 3)."""
     sweep: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
     for rs in robots:
@@ -317,31 +321,33 @@ def _check_capacity(robots: list[RobotSchedule], ci: CompiledInstance, errors: l
                 busy.discard(robot)
                 continue
             busy.add(robot)
-            if len(busy) > int(ci.capacity[c]) and not reported:
+            if len(busy) > int(compiled.capacity[c]) and not reported:
                 errors.append(
                     f"[capacity] charger {c} at {t} ds: {len(busy)} robots charging "
-                    f"({sorted(busy)}), capacity {int(ci.capacity[c])}"
+                    f"({sorted(busy)}), capacity {int(compiled.capacity[c])}"
                 )
                 reported = True
 
 
-def _order_completion(schedule: Schedule, ci: CompiledInstance) -> dict[int, int]:
+def _order_completion(schedule: Schedule, compiled: CompiledInstance) -> dict[int, int]:
     """Completion of each order that has a performed task: latest end of its tasks."""
     completion: dict[int, int] = {}
     for rs in schedule.robots:
         for ev in rs.events:
-            if ev.kind == "task" and ev.task is not None and 0 <= ev.task < ci.n_tasks:
-                m = int(ci.order_of[ev.task])
+            if ev.kind == "task" and ev.task is not None and 0 <= ev.task < compiled.n_tasks:
+                m = int(compiled.order_of[ev.task])
                 completion[m] = max(completion.get(m, ev.end), ev.end)
     return completion
 
 
-def _check_deadlines(completion: dict[int, int], ci: CompiledInstance, errors: list[str]) -> None:
+def _check_deadlines(
+    completion: dict[int, int], compiled: CompiledInstance, errors: list[str]
+) -> None:
     """Every order complete by its deadline (Eq 15)."""
     for m, done in sorted(completion.items()):
-        if done > int(ci.deadline[m]):
+        if done > int(compiled.deadline[m]):
             errors.append(
-                f"[deadline] order {m}: completes at {done} ds, deadline {int(ci.deadline[m])}"
+                f"[deadline] order {m}: completes at {done} ds, deadline {int(compiled.deadline[m])}"
             )
 
 

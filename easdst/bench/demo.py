@@ -115,13 +115,15 @@ def demo_config(runs: int, time_limit: float) -> BenchConfig:
     )
 
 
-def _exact_row(ref: ReferenceRow, energy: str, ci: CompiledInstance, time_limit: float) -> DemoRow:
+def _exact_row(
+    ref: ReferenceRow, energy: str, compiled: CompiledInstance, time_limit: float
+) -> DemoRow:
     """A reference row, with its schedule re-solved (deterministic) for the Gantt chart and
     the EU execution."""
-    res = solve(ci, "cpsat", VARIANTS[energy], time_limit=time_limit, seed=0)
+    res = solve(compiled, "cpsat", VARIANTS[energy], time_limit=time_limit, seed=0)
     executed = failures = None
     if energy == "unaware" and res.schedule is not None:
-        run = execute_eu(ci, res.schedule.assignment(ci.n_tasks))
+        run = execute_eu(compiled, res.schedule.assignment(compiled.n_tasks))
         executed, failures = run.makespan, run.failures
     return DemoRow(
         "cpsat",
@@ -137,7 +139,11 @@ def _exact_row(ref: ReferenceRow, energy: str, ci: CompiledInstance, time_limit:
 
 
 def _heuristic_row(
-    runs: list[dict[str, Any]], ci: CompiledInstance, name: str, energy: str, reference: int | None
+    runs: list[dict[str, Any]],
+    compiled: CompiledInstance,
+    name: str,
+    energy: str,
+    reference: int | None,
 ) -> DemoRow:
     feasible = [r for r in runs if r["objective"] is not None]
     best = min(feasible, key=lambda r: (r["objective"], r["key"])) if feasible else None
@@ -152,7 +158,9 @@ def _heuristic_row(
         ore = relative_error(int(best["objective"]), reference)
     result = None
     if best is not None:  # the same seed and params give the same schedule
-        result = solve(ci, name, VARIANTS[energy], seed=int(best["seed"]), params=best["params"])
+        result = solve(
+            compiled, name, VARIANTS[energy], seed=int(best["seed"]), params=best["params"]
+        )
         if result.objective != best["objective"]:
             raise ScheduleBug(f"{name} re-run of {best['key']} gave {result.objective}")
     return DemoRow(
@@ -183,12 +191,12 @@ def run_demo(
     con = console or Console()
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    inst, ci = build_instance()
+    inst, compiled = build_instance()
     save_instance(inst, out_dir / "instance.json")
     plot_instance(inst, out_dir / "map.png")
     con.print(
-        f"[bold]Instance[/]: {ci.n_robots} robots, {ci.n_tasks} tasks, {ci.n_orders} orders, "
-        f"{ci.n_chargers} charger (capacity {int(ci.capacity[0])}), batteries "
+        f"[bold]Instance[/]: {compiled.n_robots} robots, {compiled.n_tasks} tasks, {compiled.n_orders} orders, "
+        f"{compiled.n_chargers} charger (capacity {int(compiled.capacity[0])}), batteries "
         f"{DEMO_INSTANCE['battery_wh']} Wh"
     )
     store_path = out_dir / "results.sqlite"
@@ -204,7 +212,7 @@ def run_demo(
     rows: list[DemoRow] = []
     exact: dict[str, Result] = {}
     for energy, variant in VARIANTS.items():
-        row = _exact_row(refs[(instance_id, variant.label())], energy, ci, time_limit)
+        row = _exact_row(refs[(instance_id, variant.label())], energy, compiled, time_limit)
         assert row.result is not None
         exact[energy] = row.result
         rows.append(row)
@@ -213,10 +221,10 @@ def run_demo(
             ref = refs[(instance_id, variant.label())]
             mine = [r for r in stored if r["solver"] == name and r["variant"] == variant.label()]
             rows.append(
-                _heuristic_row(mine, ci, name, energy, ref.objective if ref.proven else None)
+                _heuristic_row(mine, compiled, name, energy, ref.objective if ref.proven else None)
             )
     _print_table(con, rows, runs)
-    _write_files(out_dir, ci, rows, exact, runs, time.perf_counter() - t0, plot_gantt)
+    _write_files(out_dir, compiled, rows, exact, runs, time.perf_counter() - t0, plot_gantt)
     con.print(
         f"\nWrote {out_dir}/: results.sqlite, map.png, gantt-optimum.png, "
         "gantt-best-heuristic.png, report.md"
@@ -288,7 +296,7 @@ def _print_table(con: Any, rows: list[DemoRow], runs: int) -> None:
 
 def _write_files(
     out_dir: Path,
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     rows: list[DemoRow],
     exact: dict[str, Result],
     runs: int,
@@ -299,14 +307,16 @@ def _write_files(
 
     opt = exact["aware"]
     if opt.schedule is not None:
-        fig = plot_gantt(opt.schedule, ci, out_dir / "gantt-optimum.png", title="CP-SAT optimum")
+        fig = plot_gantt(
+            opt.schedule, compiled, out_dir / "gantt-optimum.png", title="CP-SAT optimum"
+        )
         plt.close(fig)
     ea = [r for r in rows if r.energy == "aware" and r.solver != "cpsat" and r.result is not None]
     best = min(ea, key=lambda r: r.best or 0) if ea else None
     if best is not None and best.result is not None and best.result.schedule is not None:
         fig = plot_gantt(
             best.result.schedule,
-            ci,
+            compiled,
             out_dir / "gantt-best-heuristic.png",
             title=f"{best.solver.upper()}, best of {runs} runs",
         )
@@ -314,7 +324,7 @@ def _write_files(
     lines = [
         "# easdst demo",
         "",
-        f"Instance `{ci.name}` ({ci.n_robots} robots, {ci.n_tasks} tasks, {ci.n_orders} orders); "
+        f"Instance `{compiled.name}` ({compiled.n_robots} robots, {compiled.n_tasks} tasks, {compiled.n_orders} orders); "
         f"made by `easdst demo` in {wall:.0f} s.",
         "",
         f"CP-SAT status EA: {opt.status} (bound {opt.bound}), EU: {exact['unaware'].status}. "

@@ -308,9 +308,9 @@ def _build_instances(
     if progress is not None:
         progress.start_phase("instances", len(config.instances))
     for spec in config.instances:
-        ci = build_instance(spec)
-        store.put_instance(spec.id, instance_info(spec, ci))
-        out[spec.id] = ci
+        compiled = build_instance(spec)
+        store.put_instance(spec.id, instance_info(spec, compiled))
+        out[spec.id] = compiled
         if progress is not None:
             progress.advance("instances")
     return out
