@@ -1,11 +1,13 @@
-"""Shared pieces of the exact models: the plan a model solves for, and its events.
+"""Shared pieces of the exact models: the plan they solve for, its events, and their result.
 
 Both :mod:`formulation.cpsat` and :mod:`formulation.milp` solve for the same thing, a
-:class:`Plan`: per robot, the sequence of its tasks, and before each task an optional charging
-detour (SPEC section 4: "before any task it may detour to a charger: drive there, wait for a
-free slot, charge, drive to the task's pick point"). A :class:`Visit` fixes the times the model
-chose (charge start and amount, task start); :func:`plan_to_schedule` turns it into the contiguous
-event list of SPEC section 6 with exact, unclamped energy bookkeeping (``easdst/compiled.py``):
+:class:`RoutePlan`: per robot, the sequence of its tasks, and before each task an optional
+charging detour (SPEC section 4: "before any task it may detour to a charger: drive there, wait
+for a free slot, charge, drive to the task's pick point"). (The name keeps it apart from the
+decoder's task placement, :class:`easdst.decoder.reference.Plan`.) A :class:`Visit` fixes the
+times the model chose (charge start and amount, task start); :func:`plan_to_schedule` turns it
+into the contiguous event list of SPEC section 6 with exact, unclamped energy bookkeeping
+(``easdst/compiled.py``):
 
 * a robot leaves as soon as its previous event ends and waits at the destination (pick point or
   charger) until the model's start time; waiting robots neither drain nor harvest;
@@ -15,17 +17,41 @@ event list of SPEC section 6 with exact, unclamped energy bookkeeping (``easdst/
 :func:`schedule_to_plan` reads a plan back from any schedule of that shape (a heuristic's or
 decoder's result), for warm starts. :func:`identical_robot_classes` groups interchangeable robots
 (same start node, e0 and e_max) for symmetry breaking.
+
+Both models run the same frame around their solver call:
+
+1. :func:`frame`: the start plan (:func:`initial_plan`: the warm start, else the greedy dispatch
+   rule of the decoder, ``easdst.decoder.greedy``), the horizon, and the root bound posted as
+   ``makespan >= LB``: :func:`formulation.bounds.lower_bound` of the variant and, for EA, of its
+   EU relaxation (EU drops constraints, so its bound holds for EA; it can be the larger one,
+   since EA lets a leg into a task start at a charger).
+2. :class:`Budget`: ``options.time_limit`` is wall time from the start of ``solve``: model
+   building, the solver call and reading the solution all spend it (a limit is a promise).
+3. :func:`exact_result`: one function turns what the solver established, in plain values
+   (:class:`Outcome`: a plan or none, a dual bound, a proof), into the :class:`Result`
+   (SPEC section 6): the objective is the better of the solver's plan and the start plan (so a
+   warm-started run is never worse than its start), the bound the largest valid one, ``optimal``
+   only when bound = objective, ``infeasible`` only with a proof, ``no_solution`` when the
+   solver stopped without a schedule and without a proof.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.reference import decode
 from easdst.errors import SolverError
-from easdst.result import Event, Result, RobotSchedule, Schedule, Variant
+from easdst.result import STATUSES, Event, Result, RobotSchedule, Schedule, Variant
+from easdst.verify import verify
+
+#: SPEC section 6: an exact solver stopped without a schedule and without a proof. Until
+#: ``easdst.result.STATUSES`` lists ``no_solution`` (the lead's typed-result change), the
+#: nearest status it accepts is ``time_limit`` with no schedule.
+NO_SOLUTION = "no_solution" if "no_solution" in STATUSES else "time_limit"
 
 
 @dataclass(frozen=True)
@@ -55,30 +81,23 @@ class Visit:
 
 
 @dataclass
-class Plan:
+class RoutePlan:
     """The decision of an exact model: per robot, its visits in execution order."""
 
     robots: list[list[Visit]] = field(default_factory=list)
 
-    def makespan(self, ci: CompiledInstance) -> int:
-        ends = [v.start + int(ci.task_time[v.task]) for seq in self.robots for v in seq]
+    def makespan(self, compiled: CompiledInstance) -> int:
+        ends = [v.start + int(compiled.task_time[v.task]) for seq in self.robots for v in seq]
         return max(ends, default=0)
 
-    def robot_of(self, n_tasks: int) -> list[int]:
-        out = [-1] * n_tasks
-        for r, seq in enumerate(self.robots):
-            for v in seq:
-                out[v.task] = r
-        return out
 
-
-def _travel(ci: CompiledInstance, t: int, e: int, a: int, b: int) -> Event:
+def _travel(compiled: CompiledInstance, t: int, e: int, a: int, b: int) -> Event:
     return Event(
         kind="travel",
         start=t,
-        end=t + int(ci.leg_time[a, b]),
+        end=t + int(compiled.leg_time[a, b]),
         energy_before=e,
-        energy_after=e - int(ci.leg_energy[a, b]) + int(ci.leg_harvest[a, b]),
+        energy_after=e - int(compiled.leg_energy[a, b]) + int(compiled.leg_harvest[a, b]),
         from_node=a,
         to_node=b,
     )
@@ -96,15 +115,15 @@ def _wait(t: int, until: int, e: int, node: int) -> Event:
     )
 
 
-def robot_events(ci: CompiledInstance, robot: int, visits: list[Visit]) -> list[Event]:
+def robot_events(compiled: CompiledInstance, robot: int, visits: list[Visit]) -> list[Event]:
     """The contiguous events of one robot executing ``visits`` (see the module docstring)."""
     events: list[Event] = []
-    t, e, pos = 0, int(ci.e0[robot]), int(ci.start_node[robot])
+    t, e, pos = 0, int(compiled.e0[robot]), int(compiled.start_node[robot])
 
     def go(target: int, until: int) -> None:
         nonlocal t, e, pos
         if target != pos:
-            ev = _travel(ci, t, e, pos, target)
+            ev = _travel(compiled, t, e, pos, target)
             events.append(ev)
             t, e, pos = ev.end, ev.energy_after, target
         if until < t:
@@ -115,9 +134,9 @@ def robot_events(ci: CompiledInstance, robot: int, visits: list[Visit]) -> list[
 
     for v in visits:
         if v.charger is not None:
-            node = int(ci.charger_node[v.charger])
+            node = int(compiled.charger_node[v.charger])
             go(node, v.charge_start)
-            end = t + ci.charge_time(v.charger, v.charge_amount)
+            end = t + compiled.charge_time(v.charger, v.charge_amount)
             events.append(
                 Event(
                     kind="charge",
@@ -131,10 +150,10 @@ def robot_events(ci: CompiledInstance, robot: int, visits: list[Visit]) -> list[
                 )
             )
             t, e = end, e + v.charge_amount
-        pick, drop = int(ci.pick_node[v.task]), int(ci.drop_node[v.task])
+        pick, drop = int(compiled.pick_node[v.task]), int(compiled.drop_node[v.task])
         go(pick, v.start)
-        end = t + int(ci.task_time[v.task])
-        after = e - int(ci.task_energy[v.task]) + int(ci.task_harvest[v.task])
+        end = t + int(compiled.task_time[v.task])
+        after = e - int(compiled.task_energy[v.task]) + int(compiled.task_harvest[v.task])
         events.append(
             Event(
                 kind="task",
@@ -151,22 +170,25 @@ def robot_events(ci: CompiledInstance, robot: int, visits: list[Visit]) -> list[
     return events
 
 
-def plan_to_schedule(ci: CompiledInstance, plan: Plan) -> Schedule:
+def plan_to_schedule(compiled: CompiledInstance, plan: RoutePlan) -> Schedule:
     """The SPEC section 6 schedule of ``plan``: one robot entry per robot, events contiguous."""
     return Schedule(
-        [RobotSchedule(r, robot_events(ci, r, plan.robots[r])) for r in range(ci.n_robots)]
+        [
+            RobotSchedule(r, robot_events(compiled, r, plan.robots[r]))
+            for r in range(compiled.n_robots)
+        ]
     )
 
 
-def schedule_to_plan(ci: CompiledInstance, schedule: Schedule) -> Plan | None:
+def schedule_to_plan(compiled: CompiledInstance, schedule: Schedule) -> RoutePlan | None:
     """Read a plan back from a schedule with at most one charge before each task.
 
     Returns None when the schedule has another shape (two charges between tasks, an unknown
     robot), so a caller can skip the warm start instead of hinting nonsense.
     """
-    robots: list[list[Visit]] = [[] for _ in range(ci.n_robots)]
+    robots: list[list[Visit]] = [[] for _ in range(compiled.n_robots)]
     for rs in schedule.robots:
-        if not 0 <= rs.robot < ci.n_robots:
+        if not 0 <= rs.robot < compiled.n_robots:
             return None
         pending: Event | None = None
         for ev in rs.events:
@@ -191,17 +213,18 @@ def schedule_to_plan(ci: CompiledInstance, schedule: Schedule) -> Plan | None:
                     )
                 pending = None
     done = sorted(v.task for seq in robots for v in seq)
-    if done != list(range(ci.n_tasks)):
+    if done != list(range(compiled.n_tasks)):
         return None
-    return Plan(robots)
+    return RoutePlan(robots)
 
 
-def plan_fits_variant(ci: CompiledInstance, plan: Plan, variant: Variant) -> bool:
+def plan_fits_variant(compiled: CompiledInstance, plan: RoutePlan, variant: Variant) -> bool:
     """Whether ``plan`` lies in the search space of the exact models for ``variant``.
 
     Checks the sequence rule, that EU plans do not charge, that ``charging=full`` detours end
-    at e_max, and that the plan's times can be executed (:func:`plan_to_schedule`). The other
-    rules (energy, capacity, deadlines) are :func:`easdst.verify.verify`'s job.
+    at e_max, that the plan's times can be executed (:func:`plan_to_schedule`), and that the
+    schedule passes :func:`easdst.verify.verify` (energy, capacity, deadlines): a start plan is
+    a proven upper bound, so it must be feasible.
     """
     for seq in plan.robots:
         tasks = [v.task for v in seq]
@@ -210,106 +233,268 @@ def plan_fits_variant(ci: CompiledInstance, plan: Plan, variant: Variant) -> boo
         if not variant.aware and any(v.charger is not None for v in seq):
             return False
     try:
-        schedule = plan_to_schedule(ci, plan)
+        schedule = plan_to_schedule(compiled, plan)
     except SolverError:
         return False
     if variant.aware and variant.charging == "full":
         for rs in schedule.robots:
             for ev in rs.events:
-                if ev.kind == "charge" and ev.energy_after != int(ci.e_max[rs.robot]):
+                if ev.kind == "charge" and ev.energy_after != int(compiled.e_max[rs.robot]):
                     return False
-    return True
+    return verify(schedule, compiled, variant).ok
 
 
 def initial_plan(
-    ci: CompiledInstance, variant: Variant, warm_start: Result | None
-) -> tuple[Plan | None, str]:
+    compiled: CompiledInstance, variant: Variant, warm_start: Result | None
+) -> tuple[RoutePlan | None, str]:
     """The plan that sets an exact model's horizon and hints, and where it came from.
 
     The warm start when its schedule fits ``variant``; else the ``greedy`` heuristic's plan
     (tasks in global order, full charges, so it fits every EA variant; an EU plan fits EU) when
-    it is available and feasible; else None (the caller uses ``compiled.horizon()``).
+    it is feasible; else None (:func:`frame` then uses the latest deadline).
     """
     if (
         warm_start is not None
         and warm_start.schedule is not None
         and warm_start.variant.aware == variant.aware
     ):
-        plan = schedule_to_plan(ci, warm_start.schedule)
-        if plan is not None and plan_fits_variant(ci, plan, variant):
-            return canonical_robot_order(ci, plan), "warm_start"
+        plan = schedule_to_plan(compiled, warm_start.schedule)
+        if plan is not None and plan_fits_variant(compiled, plan, variant):
+            return canonical_robot_order(compiled, plan), "warm_start"
     # Greedy dispatch is a decoder rule on the ground floor: no registry round trip.
-    assign = greedy_assignment(ci, energy_aware=variant.aware)
-    decoded = decode(ci, assign, energy_aware=variant.aware)
+    assign = greedy_assignment(compiled, energy_aware=variant.aware)
+    decoded = decode(compiled, assign, energy_aware=variant.aware)
     if decoded.feasible:
-        plan = schedule_to_plan(ci, decoded.schedule)
-        if plan is not None and plan_fits_variant(ci, plan, variant):
-            return canonical_robot_order(ci, plan), "greedy"
+        plan = schedule_to_plan(compiled, decoded.schedule)
+        if plan is not None and plan_fits_variant(compiled, plan, variant):
+            return canonical_robot_order(compiled, plan), "greedy"
     return None, "horizon"
 
 
-def identical_robot_classes(ci: CompiledInstance) -> list[list[int]]:
+def identical_robot_classes(compiled: CompiledInstance) -> list[list[int]]:
     """Groups (size >= 2) of interchangeable robots: same start node, e0 and e_max."""
     groups: dict[tuple[int, int, int], list[int]] = {}
-    for r in range(ci.n_robots):
-        key = (int(ci.start_node[r]), int(ci.e0[r]), int(ci.e_max[r]))
+    for r in range(compiled.n_robots):
+        key = (int(compiled.start_node[r]), int(compiled.e0[r]), int(compiled.e_max[r]))
         groups.setdefault(key, []).append(r)
     return [g for g in groups.values() if len(g) >= 2]
 
 
-def canonical_robot_order(ci: CompiledInstance, plan: Plan) -> Plan:
+def canonical_robot_order(compiled: CompiledInstance, plan: RoutePlan) -> RoutePlan:
     """Permute identical robots so their first tasks increase (unused robots last).
 
     The exact models break robot symmetry this way (:func:`identical_robot_classes`); a hint
     must be permuted the same way to stay feasible.
     """
     robots = [list(seq) for seq in plan.robots]
-    for group in identical_robot_classes(ci):
+    for group in identical_robot_classes(compiled):
         seqs = [robots[r] for r in group]
-        seqs.sort(key=lambda s: min((v.task for v in s), default=ci.n_tasks))
+        seqs.sort(key=lambda s: min((v.task for v in s), default=compiled.n_tasks))
         for r, s in zip(group, seqs, strict=True):
             robots[r] = s
-    return Plan(robots)
+    return RoutePlan(robots)
 
 
-def nonempty_orders(ci: CompiledInstance) -> list[int]:
+def nonempty_orders(compiled: CompiledInstance) -> list[int]:
     """Orders that have at least one task, in index order (Eq 15, Eq 17 apply to these)."""
-    return [m for m in range(ci.n_orders) if len(ci.tasks_of_order(m))]
+    return [m for m in range(compiled.n_orders) if len(compiled.tasks_of_order(m))]
 
 
 @dataclass
 class Frame:
     """Horizon, root bound and start plan of an exact model (shared by CP-SAT and the MILP).
 
-    ``horizon`` is the start plan's makespan when there is one, else the latest deadline (every
-    task ends by its order's deadline, so every feasible makespan is at most that). ``bound`` is
-    :func:`formulation.bounds.lower_bound`. ``infeasible`` says why the instance has no
-    schedule at all when that is clear before solving (a deadline below a task's own time, or
-    the lower bound above the horizon).
+    Parameters
+    ----------
+    plan
+        The start plan (:func:`initial_plan`), verified feasible, or None.
+    source
+        Where it came from: ``warm_start``, ``greedy`` or ``horizon`` (no plan).
+    horizon
+        Upper bound on every time: the start plan's makespan when there is one, else the
+        latest deadline (every task ends by its order's deadline).
+    bound
+        The root lower bound posted as ``makespan >= bound`` (module docstring, step 1).
+    ready_s
+        Seconds from the start of ``solve`` until the start plan was known.
+    infeasible
+        Why the instance has no schedule at all when that is clear before solving (a deadline
+        below a task's own time, or the root bound above the latest deadline), else None.
     """
 
-    plan: Plan | None
+    plan: RoutePlan | None
     source: str
     horizon: int
     bound: int
+    ready_s: float = 0.0
     infeasible: str | None = None
 
 
-def frame(ci: CompiledInstance, variant: Variant, warm_start: Result | None) -> Frame:
-    """The :class:`Frame` of ``ci`` for ``variant``."""
+def root_bound(compiled: CompiledInstance, variant: Variant) -> int:
+    """``lower_bound`` of the variant, and for EA also of its EU relaxation (module docstring)."""
     from formulation.bounds import lower_bound
 
-    plan, source = initial_plan(ci, variant, warm_start)
-    bound = lower_bound(ci, variant)
+    bound = lower_bound(compiled, variant)
+    if variant.aware:
+        relaxed = Variant(variant.sequence, variant.charging, "unaware")
+        bound = max(bound, lower_bound(compiled, relaxed))
+    return bound
+
+
+def frame(
+    compiled: CompiledInstance,
+    variant: Variant,
+    warm_start: Result | None,
+    budget: Budget | None = None,
+) -> Frame:
+    """The :class:`Frame` of ``compiled`` for ``variant``."""
+    plan, source = initial_plan(compiled, variant, warm_start)
+    bound = root_bound(compiled, variant)
+    ready = budget.elapsed() if budget is not None else 0.0
     if plan is not None:
-        horizon = plan.makespan(ci)
-        return Frame(plan, source, horizon, min(bound, horizon))
-    horizon = int(ci.deadline.max(initial=0))
-    late = [j for j in range(ci.n_tasks) if ci.deadline[ci.order_of[j]] < ci.task_time[j]]
+        horizon = plan.makespan(compiled)
+        if bound > horizon:
+            raise RuntimeError(
+                f"root bound {bound} ds exceeds the makespan {horizon} ds of a verified "
+                f"{source} schedule: a bug in formulation.bounds; report it with the instance"
+            )
+        return Frame(plan, source, horizon, bound, ready)
+    horizon = int(compiled.deadline.max(initial=0))
+    late = [
+        j
+        for j in range(compiled.n_tasks)
+        if compiled.deadline[compiled.order_of[j]] < compiled.task_time[j]
+    ]
     if late:
         why = f"task {late[0]} takes longer than its order's deadline"
-        return Frame(None, source, horizon, bound, why)
+        return Frame(None, source, horizon, bound, ready, why)
     if bound > horizon:
         why = f"lower bound {bound} ds exceeds the latest deadline {horizon} ds"
-        return Frame(None, source, horizon, bound, why)
-    return Frame(None, source, horizon, bound)
+        return Frame(None, source, horizon, bound, ready, why)
+    return Frame(None, source, horizon, bound, ready)
+
+
+class OutOfTime(Exception):
+    """The wall-clock budget ran out at ``stage`` (raised by :meth:`Budget.check`)."""
+
+    def __init__(self, stage: str) -> None:
+        super().__init__(stage)
+        self.stage = stage
+
+
+@dataclass
+class Budget:
+    """The wall-clock budget of one solve: ``limit`` seconds from ``t0`` (module docstring).
+
+    Parameters
+    ----------
+    limit
+        Seconds the whole ``solve`` call may take (``options.time_limit``).
+    t0
+        ``time.perf_counter()`` at the start of ``solve``.
+    """
+
+    limit: float
+    t0: float = field(default_factory=time.perf_counter)
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def remaining(self) -> float:
+        return max(0.0, self.limit - self.elapsed())
+
+    def for_solver(self) -> float:
+        """Seconds to give the solver call: what is left, less a reserve for reading its answer.
+
+        The reserve (5 % of the limit, between 0.05 and 1 s) covers reading the plan and
+        building the result, and a solver's overshoot of its own limit (HiGHS: about 0.4 s
+        on Scenario B).
+        """
+        reserve = min(1.0, max(0.05, 0.05 * self.limit))
+        return max(0.01, self.remaining() - reserve)
+
+    def check(self, stage: str) -> None:
+        """Raise :class:`OutOfTime` when nothing of the budget is left at ``stage``."""
+        if self.remaining() <= 0.0:
+            raise OutOfTime(stage)
+
+
+@dataclass
+class Outcome:
+    """What one exact solver call established, in plain values (no solver objects).
+
+    Parameters
+    ----------
+    plan
+        The best plan the solver returned, or None.
+    bound
+        The solver's own valid lower bound on the makespan (an integer, rounded up), or None.
+    optimal
+        The solver proved ``plan`` optimal (its gap closed).
+    infeasible
+        The solver proved that no schedule exists.
+    termination
+        The solver's own name for why it stopped (kept in ``stats``).
+    """
+
+    plan: RoutePlan | None = None
+    bound: int | None = None
+    optimal: bool = False
+    infeasible: bool = False
+    termination: str = ""
+
+
+def exact_result(
+    compiled: CompiledInstance,
+    solver: str,
+    variant: Variant,
+    fr: Frame,
+    outcome: Outcome,
+    budget: Budget,
+    stats: dict[str, Any],
+) -> Result:
+    """The SPEC section 6 :class:`Result` of an exact solve (module docstring, step 3)."""
+    stats = {
+        **stats,
+        "termination": outcome.termination,
+        "horizon": fr.horizon,
+        "start": fr.source,
+        "root_bound": fr.bound,
+    }
+    if outcome.infeasible:
+        if fr.plan is not None:
+            raise RuntimeError(
+                f"{solver} proves infeasible a model whose start plan ({fr.source}) is "
+                "feasible: a model bug; report it with the instance"
+            )
+        return Result(solver, variant, "infeasible", runtime_s=budget.elapsed(), stats=stats)
+    bound = max(fr.bound, outcome.bound if outcome.bound is not None else fr.bound)
+    best, own = outcome.plan, True
+    if fr.plan is not None and (
+        best is None or fr.plan.makespan(compiled) < best.makespan(compiled)
+    ):
+        best, own = fr.plan, False
+    if best is None:
+        return Result(
+            solver, variant, NO_SOLUTION, bound=bound, runtime_s=budget.elapsed(), stats=stats
+        )
+    objective = best.makespan(compiled)
+    if outcome.optimal and own:
+        bound = max(bound, objective)  # the solver's proof closes the gap
+    if bound > objective:
+        raise RuntimeError(
+            f"{solver}: bound {bound} ds above the makespan {objective} ds of its own schedule"
+            ": a bug; report it with the instance"
+        )
+    if not own and "incumbents" in stats:
+        stats["incumbents"] = [[round(fr.ready_s, 4), objective]]
+    return Result(
+        solver,
+        variant,
+        "optimal" if bound == objective else "time_limit",
+        objective=objective,
+        bound=bound,
+        runtime_s=budget.elapsed(),
+        schedule=plan_to_schedule(compiled, best),
+        stats=stats,
+    )

@@ -1,58 +1,79 @@
 """CP-SAT model of the EASDST open shop (SPEC section 4), registry name ``cpsat``.
 
-Decisions (one per constraint family, each a named function below, in the order they are added):
+:meth:`CpSatModel.add_constraints` is the table of contents: one method per SPEC section 4
+family, with the same names in the same order as :class:`formulation.milp.MilpModel`, then
+the redundant families under their own names. Decisions, family by family:
 
-* ``_assignment`` (Eq 4): ``x[r, j]`` = robot r performs task j; exactly one robot per task.
-* ``_robot_circuits``: one ``add_circuit`` per robot over a depot node 0 (its start node) and
-  task nodes ``j + 1``; a self-loop on task j means r does not do j, a self-loop on the depot
-  means r does nothing. ``sequence=fixed`` keeps only forward arcs ``i -> j`` with ``i < j``
-  (tasks numbered in global order, ``easdst/compiled.py``); ``sequence=free`` keeps all arcs.
-* ``_charging_visits`` (SPEC section 4, Eq 7-9): before each task j one optional detour, modelled
-  per task (the task has one robot): ``charge[j, c]`` chooses charger c, ``direct[j]`` no detour,
-  exactly one of them is true. A detour from the previous position p is p -> charger (leg p,c)
-  -> charge ``amount[j]`` during ``[charge_start, charge_end)`` -> pick_j (leg c,pick_j). Its
-  length is exactly ``ceil(amount / charge_rate[c])`` (``rate * dur >= amount`` and
+* ``_assignment`` (Eq 4): ``assign[r, j]`` = robot r performs task j; exactly one per task.
+* ``_sequence``: who precedes each task on its robot. Tasks are numbered in global order
+  (``easdst/compiled.py``).
+
+  - ``sequence=free``: one ``add_circuit`` per robot over a depot node 0 (its start node) and
+    task nodes ``j + 1``; a self-loop on task j means r does not do j, on the depot that r does
+    nothing. The arc literal ``arc[r, a, b]`` says that b directly follows a on r.
+  - ``sequence=fixed``: no arc literal at all. A robot's tasks are a subsequence of the global
+    order, so its state just before task j follows from the assignment of tasks ``< j``: a
+    chain per robot of ``node[r, j]`` (where r is: its start node or the drop node of its last
+    task before j, a variable whose domain is only those nodes), ``ready[r, j]`` (when r is
+    free) and ``held[r, j]`` (its energy), each equal to the previous task's value if r does
+    that task, else passed on unchanged. A leg out of ``node[r, j]`` is an ``add_element`` on
+    the compiled leg table (a constant when the domain has one node).
+
+  Both give, per task j, its possible *arrivals*: literals under which j's robot comes from a
+  known node, free at a known time with a known energy. ``_travel`` and ``_energy`` read only
+  those, so they are the same code for both sequences.
+* ``_travel`` (Eq 29, legs as sequence-dependent setups): on an arrival, the task starts after
+  the leg from the robot's node to its pick point (direct), or the detour starts after the leg to
+  the charger; a detour's second leg runs from the charge's end to the pick point.
+* ``_energy``: the energy on arrival at a charger or pick point equals the held energy minus the
+  net leg drain, exactly (unclamped bookkeeping); a charge adds ``amount``. SPEC 4.2's
+  ``energy >= 0`` is the lower end of every energy variable's domain.
+* ``_reserve`` (Eq 16): after each task the energy covers ``reserve[o]``.
+* ``_charging`` (Eq 7-9): before each task one optional detour (``direct[j]`` or exactly one
+  ``charge[j, c]``), charging ``amount[j]`` during ``[charge_start, charge_end)``, of length
+  exactly ``ceil(amount / charge_rate[c])`` (``rate * dur >= amount`` and
   ``rate * dur < amount + rate``; a longer charge with the same amount equals a wait).
-  ``charging=full`` forces ``arrival + amount == e_max[r]``; ``partial`` only ``<= e_max[r]``.
-* ``_setup_times`` and ``_battery``: on every arc literal, the previous task's end plus the leg
-  (direct, or to the charger) bounds the next start from below; the energy on arrival equals
-  the previous energy minus the net leg drain, exactly (unclamped bookkeeping). Energy on arrival
-  at a charger is >= 0 (its domain); energy at the end of each task is >= ``reserve`` (Eq 16),
-  which also keeps the level >= 0 everywhere, since every leg and task drains >= 0.
-* ``_charger_capacity``: one ``add_cumulative`` per charger over the optional charge intervals
-  (waiting robots take no slot; SPEC: capacity counts charging robots).
-* ``_deadlines`` (Eq 15), ``_order_sequence`` (Eq 17, if ``ordered_orders``: completion of each
-  non-empty order >= completion of the previous non-empty one), ``_makespan`` (Eq 14, the latest
-  task end), bounded below by :func:`formulation.bounds.lower_bound` and above by the horizon.
-* ``_robot_no_overlap``: a redundant no-overlap of each robot's optional task intervals.
-* ``_robot_workload`` (off by default; ``params={"workload": True}``): redundant per-robot
-  totals (busy time incl. charging <= makespan; charged energy >= net drain - e0) for the LP.
-  Measured: it lifts the bound on charging-heavy instances (one cap-1 case: 4720 -> 9968 in
-  the same deterministic time) but slows the proofs of easier ones (one: 3 -> 9 dtime), so it
-  is opt-in.
-* ``_symmetry`` (``params={"symmetry": False}`` turns it off): among identical robots (same start, e0, e_max), the lowest-index task of robot
-  r is lower than that of the next identical robot; unused robots come last.
+  ``charging=full`` forces ``arrival + amount == e_max[r]`` (Eq 9); ``partial`` only ``<=``.
+* ``_charger_capacity`` (SPEC 4.3): one ``add_cumulative`` per charger over the optional charge
+  intervals (waiting robots take no slot; capacity counts charging robots).
+* ``_deadlines`` (Eq 15): every task of order m ends by ``deadline[m]``.
+* ``_order_sequence`` (Eq 17, if ``ordered_orders``): completion of each non-empty order >= that
+  of the previous non-empty one.
+* ``_makespan`` (Eq 14): the latest task end, ``>=`` the root bound
+  (:func:`formulation.common.root_bound`) and ``<=`` the horizon.
+* Redundant: ``_robot_no_overlap`` (a robot does one task at a time), ``_robot_workload`` (off
+  by default; ``params={"workload": True}``: busy time incl. charging <= makespan, charged
+  energy >= net drain - e0; measured: it lifts the bound on charging-heavy instances, one
+  cap-1 case 4720 -> 9968 in the same deterministic time, but slows easier proofs, one 3 -> 9
+  dtime), ``_symmetry`` (``params={"symmetry": False}`` turns it off: among identical robots
+  the lowest task of robot r is below that of the next one; unused robots come last).
 
-``energy=unaware`` drops the battery, the charging visits and the charger capacity.
+``energy=unaware`` leaves ``_energy``, ``_reserve``, ``_charging`` and ``_charger_capacity``
+empty.
 
-The horizon (upper bound on every time, :func:`formulation.common.frame`) is the makespan of
-the warm start when it lies in this variant's space, else of ``greedy`` (tasks in global order,
-full charges: in the space of every EA variant), else the latest deadline (every task ends by its
-order's deadline). The start plan hints every variable (arcs, times, energies, charges); if
-CP-SAT finds nothing better within the limit, the start plan itself is returned, so a
-warm-started run is never worse than its hint.
+Fixed sequence, measured before (forward arc literals and a circuit per robot) and after (the
+chain), one worker, 30 s, start plan from greedy, fixed/full/EA:
 
-Status: ``optimal`` only when the objective equals the proven bound (relative gap limit 0,
-absolute gap below 1 on the integer makespan); ``time_limit`` with the best schedule (or none)
-and the best bound otherwise; ``infeasible`` when CP-SAT proves there is no schedule (or
-:func:`~formulation.common.frame` sees it before solving). ``stats`` keeps the CP-SAT status,
-horizon, start source, root bound, branches and deterministic time.
+============================  ==========  ============  ========================  =======
+instance                      model       presolve (s)  first / best in 30 s      bound
+============================  ==========  ============  ========================  =======
+Scenario A, M = 40, seed 0    arcs        5.5           8494 (hint) / 8494        6428
+(5771 vars, 21101 cons)       chain       see below     see below                 see below
+frontier N = 4, M = 12        arcs        0.08          9173 / 7642               4299
+============================  ==========  ============  ========================  =======
+
+The horizon and start plan come from :func:`formulation.common.frame`; the start plan hints
+every variable; the result (:func:`formulation.common.exact_result`) is never worse than it.
+``options.time_limit`` is wall time from the start of :func:`solve` (building the model
+included). ``stats`` keeps the CP-SAT status, horizon, start source, root bound, branches,
+deterministic time and the incumbent trace.
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from ortools.sat.python import cp_model
@@ -63,12 +84,16 @@ from easdst.options import SolveOptions
 from easdst.result import Result, Variant
 from formulation.bounds import min_setup, min_setup_drain
 from formulation.common import (
-    Plan,
+    Budget,
+    Frame,
+    Outcome,
+    OutOfTime,
+    RoutePlan,
     Visit,
+    exact_result,
     frame,
     identical_robot_classes,
     nonempty_orders,
-    plan_to_schedule,
 )
 
 DEFAULT_TIME_LIMIT = 60.0
@@ -77,382 +102,535 @@ MODEL_PARAMS = ("symmetry", "workload")  # options.params that switch model part
 
 
 @dataclass
-class _Vars:
-    """The CP-SAT variables, indexed by robot r, task j (node j + 1) and charger c."""
+class _Arrival:
+    """One way task j's robot can reach it (see ``_sequence`` in the module docstring).
 
-    assign: dict[tuple[int, int], Any] = field(default_factory=dict)
-    arcs: dict[tuple[int, int, int], Any] = field(default_factory=dict)
-    idle: dict[int, Any] = field(default_factory=dict)
-    start: list[Any] = field(default_factory=list)
-    end: list[Any] = field(default_factory=list)
-    energy_in: list[Any] = field(default_factory=list)
-    direct: list[Any] = field(default_factory=list)
-    charge: dict[tuple[int, int], Any] = field(default_factory=dict)
-    arrival_energy: list[Any] = field(default_factory=list)
-    amount: list[Any] = field(default_factory=list)
-    charge_start: list[Any] = field(default_factory=list)
-    charge_dur: list[Any] = field(default_factory=list)
-    charge_end: list[Any] = field(default_factory=list)
-    charge_interval: dict[tuple[int, int], Any] = field(default_factory=dict)
-    completion: dict[int, Any] = field(default_factory=dict)
-    robot_charged: dict[tuple[int, int], Any] = field(default_factory=dict)
-    robot_charging: dict[tuple[int, int], Any] = field(default_factory=dict)
-    makespan: Any = None
+    Under ``when`` (all true) the robot is free at ``ready`` holding ``held`` mJ, and
+    ``leg_time(b)`` / ``leg_net(b)`` are the time and net drain of its leg to node b.
+    """
+
+    when: list[Any]
+    ready: Any
+    held: Any
+    leg_time: Callable[[int], Any]
+    leg_net: Callable[[int], Any]
 
 
-class EasdstCpModel:
-    """The CP-SAT model of one instance and variant, built step by step (module docstring)."""
+class CpSatModel:
+    """The CP-SAT model of one instance and variant (module docstring).
+
+    Parameters
+    ----------
+    compiled
+        The compiled instance (SPEC section 2).
+    variant
+        Sequence, charging and energy variant (SPEC section 4).
+    horizon
+        Upper bound on every time and on the makespan (ds).
+    bound
+        Valid lower bound on the makespan (ds), posted as ``makespan >= bound``.
+    symmetry, workload
+        Switch the redundant families ``_symmetry`` and ``_robot_workload``.
+    """
 
     def __init__(
         self,
-        ci: CompiledInstance,
+        compiled: CompiledInstance,
         variant: Variant,
         horizon: int,
         bound: int,
         symmetry: bool = True,
         workload: bool = False,
     ) -> None:
-        self.ci, self.variant = ci, variant
+        self.compiled, self.variant = compiled, variant
         self.horizon, self.bound = horizon, bound
+        self.symmetry, self.workload = symmetry, workload
         self.model = cp_model.CpModel()
-        self.v = _Vars()
-        self.e_top = int(ci.e_max.max(initial=0))
+        self.top = int(compiled.e_max.max(initial=0))
+        self.tasks, self.robots = range(compiled.n_tasks), range(compiled.n_robots)
+        self.chargers = range(compiled.n_chargers if variant.aware else 0)
+        self.arrivals: list[list[_Arrival]] = [[] for _ in self.tasks]
         self._variables()
+        self.add_constraints()
+
+    def add_constraints(self) -> None:
+        """The table of contents: SPEC section 4's families in order, then redundant ones."""
         self._assignment()
-        self._robot_circuits()
-        self._setup_times()
-        if variant.aware:
-            self._charging_visits()
-            self._battery()
-            self._charger_capacity()
+        self._sequence()
+        self._travel()
+        self._energy()
+        self._reserve()
+        self._charging()
+        self._charger_capacity()
         self._deadlines()
         self._order_sequence()
         self._makespan()
         self._robot_no_overlap()
-        if workload:
+        if self.workload:
             self._robot_workload()
-        if symmetry:
+        if self.symmetry:
             self._symmetry()
 
     # ----------------------------------------------------------------- variables
-    def _arc_pairs(self) -> list[tuple[int, int]]:
-        m = self.ci.n_tasks
-        pairs = [(DEPOT, j + 1) for j in range(m)] + [(j + 1, DEPOT) for j in range(m)]
-        for i in range(m):
-            for j in range(m):
-                if i != j and (self.variant.sequence == "free" or i < j):
-                    pairs.append((i + 1, j + 1))
-        return pairs
-
     def _variables(self) -> None:
-        ci, md, v, h = self.ci, self.model, self.v, self.horizon
-        for j in range(ci.n_tasks):
-            p = int(ci.task_time[j])
-            latest_end = min(h, int(ci.deadline[ci.order_of[j]]))
-            v.start.append(md.new_int_var(0, max(latest_end - p, -1), f"start[{j}]"))
-            v.end.append(v.start[j] + p)
-            for r in range(ci.n_robots):
-                v.assign[r, j] = md.new_bool_var(f"x[{r},{j}]")
-        for r in range(ci.n_robots):
-            v.idle[r] = md.new_bool_var(f"idle[{r}]")
-            for a, b in self._arc_pairs():
-                v.arcs[r, a, b] = md.new_bool_var(f"arc[{r},{a},{b}]")
-        v.makespan = md.new_int_var(self.bound, h, "makespan")
+        """Task times and assignment; for EA the detour and energy of each task."""
+        compiled, md, h = self.compiled, self.model, self.horizon
+        self.assign = {
+            (r, j): md.new_bool_var(f"assign[{r},{j}]") for r in self.robots for j in self.tasks
+        }
+        self.start = [
+            md.new_int_var(0, max(h - int(compiled.task_time[j]), 0), f"start[{j}]")
+            for j in self.tasks
+        ]
+        self.end = [self.start[j] + int(compiled.task_time[j]) for j in self.tasks]
+        self.makespan = md.new_int_var(0, h, "makespan")
+        if not self.variant.aware:
+            return
+        top = self.top
+        max_dur = min(self._max_charge_time(), h)
+
+        def ints(name: str, hi: int) -> list[Any]:
+            return [md.new_int_var(0, hi, f"{name}[{j}]") for j in self.tasks]
+
+        self.energy_in = ints("energy_in", top)  # energy at the pick point, SPEC 4.2: >= 0
+        self.arrival_energy = ints("arrival_energy", top)  # at the charger, >= 0
+        self.amount = ints("amount", top)
+        self.charge_start = ints("charge_start", h)
+        self.charge_dur = ints("charge_dur", max_dur)
+        self.charge_end = ints("charge_end", h)
+        self.direct = [md.new_bool_var(f"direct[{j}]") for j in self.tasks]
+        self.charge = {
+            (j, c): md.new_bool_var(f"charge[{j},{c}]") for j in self.tasks for c in self.chargers
+        }
+        self.charge_interval = {
+            (j, c): md.new_optional_interval_var(
+                self.charge_start[j],
+                self.charge_dur[j],
+                self.charge_end[j],
+                self.charge[j, c],
+                f"charging[{j},{c}]",
+            )
+            for j, c in self.charge
+        }
+
+    def _max_charge_time(self) -> int:
+        charge_time = self.compiled.charge_time
+        return max((charge_time(c, self.top) for c in self.chargers), default=0)
+
+    def _held_after(self, j: int) -> Any:
+        """Energy after task j (EA), the expression ``_reserve`` bounds below."""
+        return self.energy_in[j] - int(self.compiled.task_net()[j])
 
     # ------------------------------------------------------------- constraints
     def _assignment(self) -> None:
-        """Eq 4: every task is done by exactly one robot."""
-        for j in range(self.ci.n_tasks):
-            self.model.add_exactly_one(self.v.assign[r, j] for r in range(self.ci.n_robots))
+        # SPEC 4 (Eq 4): every task is done by exactly one robot.
+        for j in self.tasks:
+            self.model.add_exactly_one(self.assign[r, j] for r in self.robots)
+
+    def _sequence(self) -> None:
+        # SPEC 4 (sequence variant): who directly precedes each task on its robot.
+        if self.variant.sequence == "fixed":
+            self._robot_chains()
+        else:
+            self._robot_circuits()
 
     def _robot_circuits(self) -> None:
-        """One circuit per robot through its depot and its tasks (self-loop = not visited)."""
-        ci, v = self.ci, self.v
-        for r in range(ci.n_robots):
-            arcs = [(DEPOT, DEPOT, v.idle[r])]
-            for j in range(ci.n_tasks):
-                arcs.append((j + 1, j + 1, ~v.assign[r, j]))
-                self.model.add_implication(v.assign[r, j], ~v.idle[r])
-            arcs += [(a, b, v.arcs[r, a, b]) for a, b in self._arc_pairs()]
-            self.model.add_circuit(arcs)
+        """``sequence=free``: one circuit per robot through its depot and its tasks."""
+        md = self.model
+        self.arc: dict[tuple[int, int, int], Any] = {}
+        self.idle = {r: md.new_bool_var(f"idle[{r}]") for r in self.robots}
+        for r in self.robots:
+            arcs: list[tuple[int, int, Any]] = [(DEPOT, DEPOT, self.idle[r])]
+            for j in self.tasks:
+                arcs.append((j + 1, j + 1, ~self.assign[r, j]))
+                md.add_implication(self.assign[r, j], ~self.idle[r])
+            for a in [DEPOT] + [i + 1 for i in self.tasks]:
+                for b in [DEPOT] + [j + 1 for j in self.tasks]:
+                    if a == b:
+                        continue
+                    lit = self.arc[r, a, b] = md.new_bool_var(f"arc[{r},{a},{b}]")
+                    arcs.append((a, b, lit))
+                    if b != DEPOT:
+                        self.arrivals[b - 1].append(self._arc_arrival(r, a, lit))
+            md.add_circuit(arcs)
 
-    def _previous(self, r: int, a: int) -> tuple[Any, Any, int]:
-        """End time, energy and node of what precedes node ``a`` on robot r's circuit."""
-        ci = self.ci
+    def _arc_arrival(self, r: int, a: int, lit: Any) -> _Arrival:
+        compiled = self.compiled
+        ready: Any
+        held: Any
         if a == DEPOT:
-            return 0, int(ci.e0[r]), int(ci.start_node[r])
-        i = a - 1
-        energy = self.v.energy_in[i] - int(ci.task_net()[i]) if self.v.energy_in else 0
-        return self.v.end[i], energy, int(ci.drop_node[i])
+            node, ready, held = int(compiled.start_node[r]), 0, int(compiled.e0[r])
+        else:
+            i = a - 1
+            node, ready = int(compiled.drop_node[i]), self.end[i]
+            held = self._held_after(i) if self.variant.aware else 0
+        return _Arrival(
+            [lit],
+            ready,
+            held,
+            lambda b: int(compiled.leg_time[node, b]),
+            lambda b: int(compiled.leg_net()[node, b]),
+        )
 
-    def _setup_times(self) -> None:
-        """Travel between tasks is a sequence-dependent setup: leg(drop_i, pick_j) on arc i->j.
+    def _robot_chains(self) -> None:
+        """``sequence=fixed``: per robot the chain of its state before each task (docstring)."""
+        compiled, h = self.compiled, self.horizon
+        aware, top = self.variant.aware, self.top
+        self.node: dict[tuple[int, int], Any] = {}
+        self.ready: dict[tuple[int, int], Any] = {}
+        self.held: dict[tuple[int, int], Any] = {}
+        self.legs: dict[tuple[str, int, int, int], Any] = {}
+        for r in self.robots:
+            nodes = [int(compiled.start_node[r])]
+            node: Any = nodes[0]
+            ready: Any = 0
+            held: Any = int(compiled.e0[r])
+            for j in self.tasks:
+                self.node[r, j], self.ready[r, j], self.held[r, j] = node, ready, held
+                self.arrivals[j].append(self._chain_arrival(r, j, sorted(set(nodes))))
+                if j + 1 == compiled.n_tasks:
+                    break
+                on, drop = self.assign[r, j], int(compiled.drop_node[j])
+                nodes.append(drop)
+                node = self._pass_on(on, node, drop, sorted(set(nodes)), f"node[{r},{j + 1}]")
+                ready = self._pass_on(on, ready, self.end[j], (0, h), f"ready[{r},{j + 1}]")
+                if aware:
+                    hi = max(top, int(compiled.e0[r]))
+                    name = f"held[{r},{j + 1}]"
+                    held = self._pass_on(on, held, self._held_after(j), (0, hi), name)
 
-        Via a charger the setup is leg(p, charger), charging, leg(charger, pick_j)
-        (see ``_charging_visits``).
-        """
-        ci, md, v = self.ci, self.model, self.v
-        if self.variant.aware:
-            self._charging_variables()
-        for (r, a, b), lit in v.arcs.items():
-            if b == DEPOT:
-                continue
-            j = b - 1
-            prev_end, _, node = self._previous(r, a)
-            pick = int(ci.pick_node[j])
-            direct = [lit, v.direct[j]] if self.variant.aware else [lit]
-            md.add(v.start[j] >= prev_end + int(ci.leg_time[node, pick])).only_enforce_if(direct)
-            for c in range(ci.n_chargers if self.variant.aware else 0):
-                leg = int(ci.leg_time[node, int(ci.charger_node[c])])
-                md.add(v.charge_start[j] >= prev_end + leg).only_enforce_if(lit, v.charge[j, c])
+    def _pass_on(self, on: Any, before: Any, done: Any, domain: Any, name: str) -> Any:
+        """A chain variable: ``done`` if the robot does the task (``on``), else ``before``."""
+        md = self.model
+        if isinstance(domain, tuple):
+            var = md.new_int_var(domain[0], domain[1], name)
+        else:
+            var = md.new_int_var_from_domain(cp_model.Domain.from_values(domain), name)
+        md.add(var == done).only_enforce_if(on)
+        md.add(var == before).only_enforce_if(~on)
+        return var
 
-    def _charging_variables(self) -> None:
-        ci, md, v, h, top = self.ci, self.model, self.v, self.horizon, self.e_top
-        max_dur = max((ci.charge_time(c, top) for c in range(ci.n_chargers)), default=0)
-        for j in range(ci.n_tasks):
-            low = int(ci.reserve[j] + ci.task_net()[j])
-            v.energy_in.append(md.new_int_var(min(low, top + 1), top, f"energy_in[{j}]"))
-            v.direct.append(md.new_bool_var(f"direct[{j}]"))
-            v.arrival_energy.append(md.new_int_var(0, top, f"arrival_energy[{j}]"))
-            v.amount.append(md.new_int_var(0, top, f"amount[{j}]"))
-            v.charge_start.append(md.new_int_var(0, h, f"charge_start[{j}]"))
-            v.charge_dur.append(md.new_int_var(0, min(max_dur, h), f"charge_dur[{j}]"))
-            v.charge_end.append(md.new_int_var(0, h, f"charge_end[{j}]"))
-            for c in range(ci.n_chargers):
-                v.charge[j, c] = md.new_bool_var(f"charge[{j},{c}]")
-                v.charge_interval[j, c] = md.new_optional_interval_var(
-                    v.charge_start[j],
-                    v.charge_dur[j],
-                    v.charge_end[j],
-                    v.charge[j, c],
-                    f"charging[{j},{c}]",
+    def _chain_arrival(self, r: int, j: int, nodes: list[int]) -> _Arrival:
+        return _Arrival(
+            [self.assign[r, j]],
+            self.ready[r, j],
+            self.held[r, j],
+            lambda b: self._chain_leg("time", r, j, nodes, b),
+            lambda b: self._chain_leg("net", r, j, nodes, b),
+        )
+
+    def _chain_leg(self, kind: str, r: int, j: int, nodes: list[int], b: int) -> Any:
+        """Time or net drain of the leg from ``node[r, j]`` to node b (an element, or constant)."""
+        compiled = self.compiled
+        table = compiled.leg_time if kind == "time" else compiled.leg_net()
+        values = [int(table[p, b]) for p in nodes]
+        if len(set(values)) == 1:
+            return values[0]
+        key = (kind, r, j, b)
+        if key not in self.legs:
+            var = self.model.new_int_var(min(values), max(values), f"leg_{kind}[{r},{j},{b}]")
+            column = [int(table[p, b]) for p in range(compiled.n_nodes)]
+            self.model.add_element(self.node[r, j], column, var)
+            self.legs[key] = var
+        return self.legs[key]
+
+    def _travel(self) -> None:
+        # SPEC 4 (Eq 29): legs between tasks are sequence-dependent setups, direct or via a charger.
+        compiled, md = self.compiled, self.model
+        for j in self.tasks:
+            pick = int(compiled.pick_node[j])
+            for arr in self.arrivals[j]:
+                direct = arr.when + ([self.direct[j]] if self.variant.aware else [])
+                md.add(self.start[j] >= arr.ready + arr.leg_time(pick)).only_enforce_if(direct)
+                for c in self.chargers:
+                    leg = arr.leg_time(int(compiled.charger_node[c]))
+                    md.add(self.charge_start[j] >= arr.ready + leg).only_enforce_if(
+                        arr.when + [self.charge[j, c]]
+                    )
+            for c in self.chargers:
+                leg_c = int(compiled.leg_time[int(compiled.charger_node[c]), pick])
+                md.add(self.start[j] >= self.charge_end[j] + leg_c).only_enforce_if(
+                    self.charge[j, c]
                 )
 
-    def _charging_visits(self) -> None:
-        """SPEC section 4: at most one detour before each task, to one charger (Eq 7-9)."""
-        ci, md, v = self.ci, self.model, self.v
-        for j in range(ci.n_tasks):
-            md.add_exactly_one([v.direct[j]] + [v.charge[j, c] for c in range(ci.n_chargers)])
-            for var in (v.amount[j], v.arrival_energy[j], v.charge_start[j], v.charge_dur[j]):
-                md.add(var == 0).only_enforce_if(v.direct[j])
-            pick = int(ci.pick_node[j])
-            charged = v.arrival_energy[j] + v.amount[j]
-            for c in range(ci.n_chargers):
-                on, node, rate = v.charge[j, c], int(ci.charger_node[c]), int(ci.charge_rate[c])
+    def _energy(self) -> None:
+        # SPEC 4.2: exact energy on every leg and charge; >= 0 is every energy's domain.
+        if not self.variant.aware:
+            return
+        compiled, md = self.compiled, self.model
+        net = compiled.leg_net()
+        for j in self.tasks:
+            pick = int(compiled.pick_node[j])
+            for arr in self.arrivals[j]:
+                md.add(self.energy_in[j] == arr.held - arr.leg_net(pick)).only_enforce_if(
+                    arr.when + [self.direct[j]]
+                )
+                for c in self.chargers:
+                    leg = arr.leg_net(int(compiled.charger_node[c]))
+                    md.add(self.arrival_energy[j] == arr.held - leg).only_enforce_if(
+                        arr.when + [self.charge[j, c]]
+                    )
+            charged = self.arrival_energy[j] + self.amount[j]
+            for c in self.chargers:
+                leg_c = int(net[int(compiled.charger_node[c]), pick])
+                md.add(self.energy_in[j] == charged - leg_c).only_enforce_if(self.charge[j, c])
+
+    def _reserve(self) -> None:
+        # SPEC 4.2 (Eq 16): after each task the energy covers the reserve to reach a charger.
+        if not self.variant.aware:
+            return
+        for j in self.tasks:
+            self.model.add(self._held_after(j) >= int(self.compiled.reserve[j]))
+
+    def _charging(self) -> None:
+        # SPEC 4 (Eq 7-9): at most one detour before each task, to one charger.
+        if not self.variant.aware:
+            return
+        compiled, md = self.compiled, self.model
+        for j in self.tasks:
+            choice = [self.charge[j, c] for c in self.chargers]
+            md.add_exactly_one([self.direct[j], *choice])
+            for var in (self.amount, self.arrival_energy, self.charge_start, self.charge_dur):
+                md.add(var[j] == 0).only_enforce_if(self.direct[j])
+            for c in self.chargers:
+                rate, on = int(compiled.charge_rate[c]), self.charge[j, c]
                 # charge time = ceil(amount / rate) (SPEC section 2)
-                md.add(rate * v.charge_dur[j] >= v.amount[j]).only_enforce_if(on)
-                md.add(rate * v.charge_dur[j] <= v.amount[j] + rate - 1).only_enforce_if(on)
-                md.add(
-                    v.start[j] >= v.charge_end[j] + int(ci.leg_time[node, pick])
-                ).only_enforce_if(on)
-                md.add(v.energy_in[j] == charged - int(ci.leg_net()[node, pick])).only_enforce_if(
-                    on
-                )
-            for r in range(ci.n_robots):
-                e_max = int(ci.e_max[r])
-                md.add(charged <= e_max).only_enforce_if(v.assign[r, j])
+                md.add(rate * self.charge_dur[j] >= self.amount[j]).only_enforce_if(on)
+                md.add(rate * self.charge_dur[j] <= self.amount[j] + rate - 1).only_enforce_if(on)
+            charged = self.arrival_energy[j] + self.amount[j]
+            for r in self.robots:
+                e_max = int(compiled.e_max[r])
+                md.add(charged <= e_max).only_enforce_if(self.assign[r, j])
                 if self.variant.charging == "full":  # Eq 9: a detour charges to E_max
-                    md.add(charged == e_max).only_enforce_if(v.assign[r, j], ~v.direct[j])
-
-    def _battery(self) -> None:
-        """Exact energy along each arc; >= 0 at a charger, >= reserve after each task (Eq 16).
-
-        The reserve is the lower end of ``energy_in - task_net``'s domain (``_charging_variables``).
-        """
-        ci, md, v = self.ci, self.model, self.v
-        net = ci.leg_net()
-        for (r, a, b), lit in v.arcs.items():
-            if b == DEPOT:
-                continue
-            j = b - 1
-            _, prev_energy, node = self._previous(r, a)
-            pick = int(ci.pick_node[j])
-            md.add(v.energy_in[j] == prev_energy - int(net[node, pick])).only_enforce_if(
-                lit, v.direct[j]
-            )
-            for c in range(ci.n_chargers):
-                to_charger = int(net[node, int(ci.charger_node[c])])
-                md.add(v.arrival_energy[j] == prev_energy - to_charger).only_enforce_if(
-                    lit, v.charge[j, c]
-                )
+                    md.add(charged == e_max).only_enforce_if(self.assign[r, j], ~self.direct[j])
 
     def _charger_capacity(self) -> None:
-        """A charger serves at most ``capacity[c]`` robots at once (SPEC section 4.3)."""
-        ci = self.ci
-        for c in range(ci.n_chargers):
-            intervals = [self.v.charge_interval[j, c] for j in range(ci.n_tasks)]
-            if int(ci.capacity[c]) < len(intervals):
-                self.model.add_cumulative(intervals, [1] * len(intervals), int(ci.capacity[c]))
+        # SPEC 4.3: a charger serves at most capacity[c] robots at once.
+        compiled = self.compiled
+        for c in self.chargers:
+            intervals = [self.charge_interval[j, c] for j in self.tasks]
+            if int(compiled.capacity[c]) < len(intervals):
+                self.model.add_cumulative(
+                    intervals, [1] * len(intervals), int(compiled.capacity[c])
+                )
 
     def _deadlines(self) -> None:
-        """Eq 15: every task of order m ends by ``deadline[m]`` (the domain of ``start``)."""
+        # SPEC 4.4 (Eq 15): every task of order m ends by deadline[m].
+        compiled = self.compiled
+        for j in self.tasks:
+            self.model.add(self.end[j] <= int(compiled.deadline[compiled.order_of[j]]))
 
     def _order_sequence(self) -> None:
-        """Eq 17: completion(m_i) >= completion(m_{i-1}) for consecutive non-empty orders."""
-        ci, md, v = self.ci, self.model, self.v
-        if not ci.ordered_orders:
-            return
-        orders = nonempty_orders(ci)
-        if len(orders) < 2:
+        # SPEC 4.5 (Eq 17): completion(m_i) >= completion(m_{i-1}), non-empty orders.
+        compiled, md = self.compiled, self.model
+        orders = nonempty_orders(compiled)
+        self.completion: dict[int, Any] = {}
+        if not compiled.ordered_orders or len(orders) < 2:
             return
         for m in orders:
-            v.completion[m] = md.new_int_var(0, self.horizon, f"completion[{m}]")
-            md.add_max_equality(v.completion[m], [v.end[j] for j in ci.tasks_of_order(m)])
+            self.completion[m] = md.new_int_var(0, self.horizon, f"completion[{m}]")
+            md.add_max_equality(
+                self.completion[m], [self.end[j] for j in compiled.tasks_of_order(m)]
+            )
         for prev, cur in zip(orders, orders[1:], strict=False):
-            md.add(v.completion[cur] >= v.completion[prev])
+            md.add(self.completion[cur] >= self.completion[prev])
 
     def _makespan(self) -> None:
-        """Eq 14: makespan = the latest task end; bounds.lower_bound <= makespan <= horizon."""
-        self.model.add_max_equality(self.v.makespan, self.v.end)
-        self.model.minimize(self.v.makespan)
+        # SPEC 4.6 (Eq 14): makespan = the latest task end, at least the root bound.
+        md = self.model
+        md.add_max_equality(self.makespan, self.end)
+        md.add(self.makespan >= self.bound)
+        md.minimize(self.makespan)
 
+    # ------------------------------------------------- redundant (strengthening)
     def _robot_no_overlap(self) -> None:
-        """Redundant: a robot performs one task at a time (strengthens propagation)."""
-        ci, md, v = self.ci, self.model, self.v
-        for r in range(ci.n_robots):
+        """A robot performs one task at a time (implied by the sequence; helps propagation)."""
+        compiled, md = self.compiled, self.model
+        for r in self.robots:
             intervals = [
                 md.new_optional_fixed_size_interval_var(
-                    v.start[j], int(ci.task_time[j]), v.assign[r, j], f"task[{r},{j}]"
+                    self.start[j], int(compiled.task_time[j]), self.assign[r, j], f"task[{r},{j}]"
                 )
-                for j in range(ci.n_tasks)
+                for j in self.tasks
             ]
             md.add_no_overlap(intervals)
 
     def _robot_workload(self) -> None:
-        """Redundant per-robot totals, for the LP relaxation (validity: formulation.bounds).
+        """Per-robot totals for the LP relaxation (validity as in ``formulation.bounds``).
 
         Robot r's last task ends after its tasks, their cheapest possible incoming legs and its
-        charging; r charges at least the net drain of its tasks and cheapest incoming legs
-        minus e0[r]. ``charged[r, j]`` / ``charging[r, j]`` are task j's amount / duration if r
-        does j, else 0.
+        charging; r charges at least the net drain of its tasks and cheapest incoming legs minus
+        e0[r]. ``charged[r, j]`` / ``charging[r, j]`` are task j's amount / duration if r does
+        j, else 0.
         """
-        ci, md, v = self.ci, self.model, self.v
-        m, top = ci.n_tasks, self.e_top
-        max_dur = max((ci.charge_time(c, top) for c in range(ci.n_chargers)), default=0)
-        for r in range(ci.n_robots):
-            cost = ci.task_time + min_setup(ci, self.variant, r)
-            busy = sum(int(cost[j]) * v.assign[r, j] for j in range(m))
-            if not self.variant.aware or not ci.n_chargers:
-                md.add(v.makespan >= busy)
+        compiled, md, variant = self.compiled, self.model, self.variant
+        self.robot_charged: dict[tuple[int, int], Any] = {}
+        self.robot_charging: dict[tuple[int, int], Any] = {}
+        max_dur = min(self._max_charge_time(), self.horizon)
+        for r in self.robots:
+            cost = compiled.task_time + min_setup(compiled, variant, r)
+            busy = sum(int(cost[j]) * self.assign[r, j] for j in self.tasks)
+            if not variant.aware or not compiled.n_chargers:
+                md.add(self.makespan >= busy)
                 continue
-            drain = ci.task_net() + min_setup_drain(ci, self.variant, r)
-            charged, charging = [], []
-            for j in range(m):
-                amt = md.new_int_var(0, top, f"charged[{r},{j}]")
-                dur = md.new_int_var(0, min(max_dur, self.horizon), f"charging[{r},{j}]")
-                md.add(amt == v.amount[j]).only_enforce_if(v.assign[r, j])
-                md.add(dur == v.charge_dur[j]).only_enforce_if(v.assign[r, j])
-                md.add(amt == 0).only_enforce_if(~v.assign[r, j])
-                md.add(dur == 0).only_enforce_if(~v.assign[r, j])
-                charged.append(amt)
-                charging.append(dur)
-                v.robot_charged[r, j], v.robot_charging[r, j] = amt, dur
-            md.add(v.makespan >= busy + sum(charging))
-            need = sum(int(drain[j]) * v.assign[r, j] for j in range(m))
-            md.add(int(ci.e0[r]) + sum(charged) >= need)
-            rate = int(ci.charge_rate.max())
-            md.add(rate * sum(charging) >= sum(charged))
+            drain = compiled.task_net() + min_setup_drain(compiled, variant, r)
+            for j in self.tasks:
+                on = self.assign[r, j]
+                amt = md.new_int_var(0, self.top, f"charged[{r},{j}]")
+                dur = md.new_int_var(0, max_dur, f"charging[{r},{j}]")
+                md.add(amt == self.amount[j]).only_enforce_if(on)
+                md.add(dur == self.charge_dur[j]).only_enforce_if(on)
+                md.add(amt == 0).only_enforce_if(~on)
+                md.add(dur == 0).only_enforce_if(~on)
+                self.robot_charged[r, j], self.robot_charging[r, j] = amt, dur
+            charged = [self.robot_charged[r, j] for j in self.tasks]
+            charging = [self.robot_charging[r, j] for j in self.tasks]
+            md.add(self.makespan >= busy + sum(charging))
+            need = sum(int(drain[j]) * self.assign[r, j] for j in self.tasks)
+            md.add(int(compiled.e0[r]) + sum(charged) >= need)
+            md.add(int(compiled.charge_rate.max()) * sum(charging) >= sum(charged))
 
     def _symmetry(self) -> None:
-        """Identical robots: robot r' (next in its class) uses a task only if r has a lower one."""
-        ci, v = self.ci, self.v
-        for group in identical_robot_classes(ci):
+        """Identical robots: the next robot of a class uses task j only if r has a lower one."""
+        for group in identical_robot_classes(self.compiled):
             for r, r_next in zip(group, group[1:], strict=False):
-                for j in range(ci.n_tasks):
-                    earlier = [v.assign[r, i] for i in range(j)]
-                    self.model.add(v.assign[r_next, j] <= sum(earlier))
+                for j in self.tasks:
+                    earlier = [self.assign[r, i] for i in range(j)]
+                    self.model.add(self.assign[r_next, j] <= sum(earlier))
 
-    # ------------------------------------------------------------------- hints
-    def hint(self, plan: Plan) -> None:
+    # -------------------------------------------------------------- warm start
+    def warm_start(self, plan: RoutePlan) -> None:
         """Hint every variable from ``plan`` (canonical robot order, see common)."""
-        ci, md, v = self.ci, self.model, self.v
+        compiled, md = self.compiled, self.model
         md.clear_hints()
-        used = {key: False for key in v.arcs}
-        for r, seq in enumerate(plan.robots):
-            md.add_hint(v.idle[r], not seq)
-            nodes = [DEPOT] + [vis.task + 1 for vis in seq] + ([DEPOT] if seq else [])
-            for a, b in zip(nodes, nodes[1:], strict=False):
-                if (r, a, b) in used:
-                    used[r, a, b] = True
-            for j in range(ci.n_tasks):
-                md.add_hint(v.assign[r, j], any(vis.task == j for vis in seq))
-            energy = int(ci.e0[r])
-            pos = int(ci.start_node[r])
-            for vis in seq:
-                energy, pos = self._hint_visit(r, vis, energy, pos)
-        for key, lit in v.arcs.items():
-            md.add_hint(lit, used[key])
-        for j in range(ci.n_tasks):
-            md.add_hint(v.start[j], next(x.start for s in plan.robots for x in s if x.task == j))
-        md.add_hint(v.makespan, plan.makespan(ci))
-        visits = {x.task: (r, x) for r, s in enumerate(plan.robots) for x in s}
-        for (r, j), var in v.robot_charged.items():
-            rr, x = visits[j]
-            on = rr == r and x.charger is not None
-            md.add_hint(var, x.charge_amount if on else 0)
-            dur = ci.charge_time(x.charger, x.charge_amount) if on else 0  # type: ignore[arg-type]
-            md.add_hint(v.robot_charging[r, j], dur)
-        for m, var in v.completion.items():
-            ends = [
-                x.start + int(ci.task_time[x.task])
-                for s in plan.robots
-                for x in s
-                if ci.order_of[x.task] == m
-            ]
-            md.add_hint(var, max(ends))
-
-    def _hint_visit(self, r: int, vis: Visit, energy: int, pos: int) -> tuple[int, int]:
-        ci, md, v, j = self.ci, self.model, self.v, vis.task
-        if not self.variant.aware:
-            return energy, int(ci.drop_node[j])
-        net = ci.leg_net()
-        md.add_hint(v.direct[j], vis.charger is None)
-        for c in range(ci.n_chargers):
-            md.add_hint(v.charge[j, c], vis.charger == c)
-        if vis.charger is None:
-            arrival, amount, cstart, dur = 0, 0, 0, 0
+        state = _PlanState(compiled, plan)
+        for (r, j), lit in self.assign.items():
+            md.add_hint(lit, state.robot[j] == r)
+        for j in self.tasks:
+            md.add_hint(self.start[j], state.visit[j].start)
+        md.add_hint(self.makespan, plan.makespan(compiled))
+        for m, var in self.completion.items():
+            md.add_hint(var, max(state.end(j) for j in compiled.tasks_of_order(m)))
+        if self.variant.sequence == "fixed":
+            self._hint_chains(state)
         else:
-            node = int(ci.charger_node[vis.charger])
-            arrival = energy - int(net[pos, node])
-            amount = vis.charge_amount
-            cstart, dur = vis.charge_start, ci.charge_time(vis.charger, amount)
-            energy, pos = arrival + amount, node
-        md.add_hint(v.arrival_energy[j], arrival)
-        md.add_hint(v.amount[j], amount)
-        md.add_hint(v.charge_start[j], cstart)
-        md.add_hint(v.charge_dur[j], dur)
-        md.add_hint(v.charge_end[j], cstart + dur)
-        energy -= int(net[pos, int(ci.pick_node[j])])
-        md.add_hint(v.energy_in[j], energy)
-        return energy - int(ci.task_net()[j]), int(ci.drop_node[j])
+            self._hint_circuits(plan)
+        if self.variant.aware:
+            self._hint_detours(state)
+        for (r, j), var in getattr(self, "robot_charged", {}).items():
+            on = state.robot[j] == r and state.visit[j].charger is not None
+            md.add_hint(var, state.visit[j].charge_amount if on else 0)
+            md.add_hint(self.robot_charging[r, j], state.charge_dur(j) if on else 0)
+
+    def _hint_circuits(self, plan: RoutePlan) -> None:
+        used = set()
+        for r, seq in enumerate(plan.robots):
+            self.model.add_hint(self.idle[r], not seq)
+            nodes = [DEPOT] + [vis.task + 1 for vis in seq] + ([DEPOT] if seq else [])
+            used |= {(r, a, b) for a, b in zip(nodes, nodes[1:], strict=False)}
+        for key, lit in self.arc.items():
+            self.model.add_hint(lit, key in used)
+
+    def _hint_chains(self, state: _PlanState) -> None:
+        compiled, md = self.compiled, self.model
+        for r in self.robots:
+            node, ready, held = int(compiled.start_node[r]), 0, int(compiled.e0[r])
+            for j in self.tasks:
+                for chain, value in ((self.node, node), (self.ready, ready), (self.held, held)):
+                    if not isinstance(chain[r, j], int):
+                        md.add_hint(chain[r, j], value)
+                for b_kind in ("time", "net"):
+                    table = compiled.leg_time if b_kind == "time" else compiled.leg_net()
+                    for b in range(compiled.n_nodes):
+                        leg = self.legs.get((b_kind, r, j, b))
+                        if leg is not None:
+                            md.add_hint(leg, int(table[node, b]))
+                if state.robot[j] == r:
+                    node, ready = int(compiled.drop_node[j]), state.end(j)
+                    held = state.held_after[j] if self.variant.aware else held
+
+    def _hint_detours(self, state: _PlanState) -> None:
+        md = self.model
+        for j in self.tasks:
+            vis = state.visit[j]
+            md.add_hint(self.direct[j], vis.charger is None)
+            for c in self.chargers:
+                md.add_hint(self.charge[j, c], vis.charger == c)
+            detour = vis.charger is not None
+            md.add_hint(self.arrival_energy[j], state.arrival[j] if detour else 0)
+            md.add_hint(self.amount[j], vis.charge_amount if detour else 0)
+            md.add_hint(self.charge_start[j], vis.charge_start if detour else 0)
+            md.add_hint(self.charge_dur[j], state.charge_dur(j))
+            md.add_hint(self.charge_end[j], vis.charge_start + state.charge_dur(j) if detour else 0)
+            md.add_hint(self.energy_in[j], state.energy_in[j])
 
     # ---------------------------------------------------------------- solution
-    def plan(self, solver: cp_model.CpSolver) -> Plan:
+    def route_plan(self, solver: cp_model.CpSolver) -> RoutePlan:
         """Read the robots' sequences and times from a solved model."""
-        ci, v = self.ci, self.v
         robots: list[list[Visit]] = []
-        for r in range(ci.n_robots):
-            succ = {a: b for (rr, a, b), lit in v.arcs.items() if rr == r and solver.value(lit)}
-            seq: list[Visit] = []
-            node = succ.get(DEPOT, DEPOT) if not solver.value(v.idle[r]) else DEPOT
-            while node != DEPOT:
-                seq.append(self._visit(solver, node - 1))
-                node = succ[node]
-            robots.append(seq)
-        return Plan(robots)
+        for r in self.robots:
+            if self.variant.sequence == "fixed":
+                order = [j for j in self.tasks if solver.value(self.assign[r, j])]
+            else:
+                order = self._circuit_order(solver, r)
+            robots.append([self._visit(solver, j) for j in order])
+        return RoutePlan(robots)
+
+    def _circuit_order(self, solver: cp_model.CpSolver, r: int) -> list[int]:
+        succ = {a: b for (rr, a, b), lit in self.arc.items() if rr == r and solver.value(lit)}
+        order, node = [], succ.get(DEPOT, DEPOT) if not solver.value(self.idle[r]) else DEPOT
+        while node != DEPOT:
+            order.append(node - 1)
+            node = succ[node]
+        return order
 
     def _visit(self, solver: cp_model.CpSolver, j: int) -> Visit:
-        v, start = self.v, int(solver.value(self.v.start[j]))
-        if not self.variant.aware or solver.value(v.direct[j]):
+        start = int(solver.value(self.start[j]))
+        if not self.variant.aware or solver.value(self.direct[j]):
             return Visit(j, start)
-        charger = next(c for c in range(self.ci.n_chargers) if solver.value(v.charge[j, c]))
+        charger = next(c for c in self.chargers if solver.value(self.charge[j, c]))
         return Visit(
             j,
             start,
             charger,
-            int(solver.value(v.charge_start[j])),
-            int(solver.value(v.amount[j])),
+            int(solver.value(self.charge_start[j])),
+            int(solver.value(self.amount[j])),
         )
+
+
+class _PlanState:
+    """A plan's value of every model quantity (robot, times, energies), for the hints."""
+
+    def __init__(self, compiled: CompiledInstance, plan: RoutePlan) -> None:
+        self.compiled = compiled
+        net = compiled.leg_net()
+        self.robot: dict[int, int] = {}
+        self.visit: dict[int, Visit] = {}
+        self.arrival: dict[int, int] = {}
+        self.energy_in: dict[int, int] = {}
+        self.held_after: dict[int, int] = {}
+        for r, seq in enumerate(plan.robots):
+            energy, pos = int(compiled.e0[r]), int(compiled.start_node[r])
+            for vis in seq:
+                j = vis.task
+                self.robot[j], self.visit[j] = r, vis
+                if vis.charger is not None:
+                    node = int(compiled.charger_node[vis.charger])
+                    self.arrival[j] = energy - int(net[pos, node])
+                    energy, pos = self.arrival[j] + vis.charge_amount, node
+                energy -= int(net[pos, int(compiled.pick_node[j])])
+                self.energy_in[j] = energy
+                energy -= int(compiled.task_net()[j])
+                self.held_after[j], pos = energy, int(compiled.drop_node[j])
+
+    def end(self, j: int) -> int:
+        return self.visit[j].start + int(self.compiled.task_time[j])
+
+    def charge_dur(self, j: int) -> int:
+        vis = self.visit[j]
+        if vis.charger is None:
+            return 0
+        return self.compiled.charge_time(vis.charger, vis.charge_amount)
 
 
 # ---------------------------------------------------------------------- solve
@@ -474,10 +652,10 @@ class _IncumbentTrace(cp_model.CpSolverSolutionCallback):
         )
 
 
-def _solver(options: SolveOptions) -> cp_model.CpSolver:
+def _solver(options: SolveOptions, seconds: float) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
     prm = solver.parameters
-    prm.max_time_in_seconds = float(options.time_limit or DEFAULT_TIME_LIMIT)
+    prm.max_time_in_seconds = seconds
     prm.num_workers = max(1, int(options.workers))
     prm.random_seed = int(options.seed)
     prm.relative_gap_limit = 0.0
@@ -492,61 +670,52 @@ def _solver(options: SolveOptions) -> cp_model.CpSolver:
     return solver
 
 
-def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
-    """Solve ``ci`` exactly for ``options.variant`` with CP-SAT (module docstring)."""
-    t0 = time.perf_counter()
-    variant = options.variant
-    fr = frame(ci, variant, options.warm_start)
-    if fr.infeasible:
-        return Result(
-            solver="cpsat",
-            variant=variant,
-            status="infeasible",
-            message=fr.infeasible,
-            runtime_s=time.perf_counter() - t0,
-        )
-    start_plan, start_source, horizon, bound = fr.plan, fr.source, fr.horizon, fr.bound
+def _outcome(model: CpSatModel, solver: cp_model.CpSolver, status: Any) -> Outcome:
+    """The status mapping, in one place: CP-SAT's answer as plain values."""
+    name = solver.status_name(status)
+    if status == cp_model.MODEL_INVALID:
+        raise SolverError(f"invalid CP-SAT model: {model.model.validate()}", field="cpsat")
+    if status == cp_model.INFEASIBLE:
+        return Outcome(infeasible=True, termination=name)
+    value = solver.best_objective_bound
+    bound = int(math.ceil(value - 1e-6)) if math.isfinite(value) else None
+    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return Outcome(bound=bound, termination=name)
+    plan = model.route_plan(solver)
+    return Outcome(plan, bound, optimal=status == cp_model.OPTIMAL, termination=name)
+
+
+def _run(
+    compiled: CompiledInstance, options: SolveOptions, fr: Frame, budget: Budget
+) -> tuple[Outcome, dict[str, Any]]:
     flags = {k: bool(options.params[k]) for k in MODEL_PARAMS if k in options.params}
-    model = EasdstCpModel(ci, variant, horizon, bound, **flags)
-    if start_plan is not None:
-        model.hint(start_plan)
-    solver = _solver(options)
-    trace = _IncumbentTrace(time.perf_counter() - t0)
+    model = CpSatModel(compiled, options.variant, fr.horizon, fr.bound, **flags)
+    if fr.plan is not None:
+        model.warm_start(fr.plan)
+    budget.check("building the model")
+    solver = _solver(options, budget.for_solver())
+    trace = _IncumbentTrace(budget.elapsed())
     status = solver.solve(model.model, trace)
     stats: dict[str, Any] = {
         "incumbents": trace.points,
         "cp_status": solver.status_name(status),
-        "horizon": horizon,
-        "start": start_source,
-        "root_bound": bound,
         "branches": solver.num_branches,
         "deterministic_time": round(solver.response_proto.deterministic_time, 2),
     }
-    result = Result(solver="cpsat", variant=variant, status="time_limit", stats=stats)
-    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        plan = model.plan(solver)
-        result.objective = int(round(solver.objective_value))
-        result.bound = int(round(solver.best_objective_bound))
-        result.schedule = plan_to_schedule(ci, plan)
-    elif status == cp_model.INFEASIBLE:
-        if start_plan is not None:
-            raise RuntimeError(
-                f"CP-SAT proves infeasible a model whose start plan ({start_source}) is feasible"
-                "; a model bug: report it with the instance",
-            )
-        result.status = "infeasible"
-    elif status == cp_model.MODEL_INVALID:
-        raise SolverError(f"invalid CP-SAT model: {model.model.validate()}", field="cpsat")
-    else:
-        result.bound = int(round(solver.best_objective_bound)) if solver.num_branches else bound
-        result.bound = max(result.bound, bound)
-    if result.schedule is None and start_plan is not None:
-        result.schedule = plan_to_schedule(ci, start_plan)
-        result.objective = start_plan.makespan(ci)
-        stats["incumbents"] = [[round(trace.offset, 4), result.objective]]
-    proven = result.objective is not None and result.bound is not None
-    if proven and result.bound >= result.objective:  # type: ignore[operator]
-        result.bound = result.objective
-        result.status = "optimal"
-    result.runtime_s = time.perf_counter() - t0
-    return result
+    return _outcome(model, solver, status), stats
+
+
+def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
+    """Solve ``compiled`` exactly for ``options.variant`` with CP-SAT (module docstring)."""
+    budget = Budget(float(options.time_limit or DEFAULT_TIME_LIMIT))
+    variant = options.variant
+    fr = frame(compiled, variant, options.warm_start, budget)
+    if fr.infeasible:
+        result = exact_result(compiled, "cpsat", variant, fr, Outcome(infeasible=True), budget, {})
+        result.message = fr.infeasible
+        return result
+    try:
+        outcome, stats = _run(compiled, options, fr, budget)
+    except OutOfTime as stop:
+        outcome, stats = Outcome(termination=f"time limit while {stop.stage}"), {"incumbents": []}
+    return exact_result(compiled, "cpsat", variant, fr, outcome, budget, stats)

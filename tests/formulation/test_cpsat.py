@@ -13,19 +13,19 @@ from easdst.errors import SolverError
 from easdst.result import Result, Variant
 from easdst.solvers import solve
 from formulation.common import canonical_robot_order, plan_to_schedule, schedule_to_plan
-from formulation.cpsat import EasdstCpModel
+from formulation.cpsat import CpSatModel
 
 FIXED_FULL = Variant("fixed", "full")
 
 
-def feasible_particles(ci: CompiledInstance, count: int, seed: int = 0) -> list[Result]:
+def feasible_particles(compiled: CompiledInstance, count: int, seed: int = 0) -> list[Result]:
     """Decoded random particles that are feasible (fixed sequence, full charging)."""
     rng = np.random.default_rng(seed)
     out: list[Result] = []
     for _ in range(200):
-        decoded = decode(ci, rng.integers(0, ci.n_robots, size=ci.n_tasks))
+        decoded = decode(compiled, rng.integers(0, compiled.n_robots, size=compiled.n_tasks))
         if decoded.feasible:
-            out.append(to_result(ci, decoded, "decoder", FIXED_FULL))
+            out.append(to_result(compiled, decoded, "decoder", FIXED_FULL))
         if len(out) == count:
             break
     assert out, "no feasible particle to warm-start from"
@@ -34,10 +34,10 @@ def feasible_particles(ci: CompiledInstance, count: int, seed: int = 0) -> list[
 
 @pytest.mark.parametrize("variant", [FIXED_FULL, Variant("free", "partial")])
 def test_cpsat_accepts_a_decoder_schedule_as_a_complete_feasible_hint(variant: Variant) -> None:
-    ci = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
-    for hint in feasible_particles(ci, 3):
+    compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
+    for hint in feasible_particles(compiled, 3):
         fixed = solve(
-            ci,
+            compiled,
             "cpsat",
             variant,
             warm_start=hint,
@@ -51,27 +51,29 @@ def test_cpsat_accepts_a_decoder_schedule_as_a_complete_feasible_hint(variant: V
 
 
 def test_warm_started_cpsat_is_never_worse_than_its_hint() -> None:
-    ci = synthetic(seed=5, robots=4, tasks=12, capacity=1, battery=0.2)
-    for hint in feasible_particles(ci, 3, seed=1):
+    compiled = synthetic(seed=5, robots=4, tasks=12, capacity=1, battery=0.2)
+    for hint in feasible_particles(compiled, 3, seed=1):
         for limit in (0.01, 0.5):
-            res = solve(ci, "cpsat", Variant("free", "full"), warm_start=hint, time_limit=limit)
+            res = solve(
+                compiled, "cpsat", Variant("free", "full"), warm_start=hint, time_limit=limit
+            )
             assert res.objective is not None and hint.objective is not None
             assert res.objective <= hint.objective
             assert res.bound is not None and res.bound <= res.objective
 
 
 def test_hint_round_trips_through_schedule_and_plan() -> None:
-    ci = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
-    hint = feasible_particles(ci, 1)[0]
-    plan = schedule_to_plan(ci, hint.schedule)  # type: ignore[arg-type]
+    compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
+    hint = feasible_particles(compiled, 1)[0]
+    plan = schedule_to_plan(compiled, hint.schedule)  # type: ignore[arg-type]
     assert plan is not None
-    again = schedule_to_plan(ci, plan_to_schedule(ci, plan))
+    again = schedule_to_plan(compiled, plan_to_schedule(compiled, plan))
     assert again == plan
 
 
 def test_time_limited_run_reports_a_bound_below_its_objective() -> None:
-    ci = synthetic(seed=11, robots=3, tasks=14, capacity=1, battery=0.2)
-    res = solve(ci, "cpsat", Variant("free", "partial"), time_limit=0.5)
+    compiled = synthetic(seed=11, robots=3, tasks=14, capacity=1, battery=0.2)
+    res = solve(compiled, "cpsat", Variant("free", "partial"), time_limit=0.5)
     assert res.status in ("time_limit", "optimal")
     assert res.objective is not None and res.bound is not None
     assert res.bound <= res.objective
@@ -79,19 +81,21 @@ def test_time_limited_run_reports_a_bound_below_its_objective() -> None:
 
 
 def test_impossible_deadline_is_reported_infeasible() -> None:
-    ci = synthetic(seed=2, robots=2, tasks=4)
-    tight = ci.replace(deadline=np.full(ci.n_orders, int(ci.task_time.max()) + 1))
+    compiled = synthetic(seed=2, robots=2, tasks=4)
+    tight = compiled.replace(deadline=np.full(compiled.n_orders, int(compiled.task_time.max()) + 1))
     for solver in ("cpsat", "milp"):
         res = solve(tight, solver, FIXED_FULL, time_limit=10)
         assert res.status == "infeasible" and res.schedule is None
 
 
 def test_deadline_that_only_search_can_refute_is_reported_infeasible() -> None:
-    ci = synthetic(seed=1, robots=2, tasks=5, battery=0.3)
-    best = solve(ci, "cpsat", FIXED_FULL, time_limit=10)
+    compiled = synthetic(seed=1, robots=2, tasks=5, battery=0.3)
+    best = solve(compiled, "cpsat", FIXED_FULL, time_limit=10)
     assert best.status == "optimal" and best.objective is not None
     # every order due one ds before the optimum: the bounds alone cannot see it
-    tight = ci.replace(deadline=np.full(ci.n_orders, best.objective - 1), ordered_orders=False)
+    tight = compiled.replace(
+        deadline=np.full(compiled.n_orders, best.objective - 1), ordered_orders=False
+    )
     for solver in ("cpsat", "milp"):
         res = solve(tight, solver, FIXED_FULL, time_limit=20)
         assert res.status == "infeasible"
@@ -102,7 +106,7 @@ def test_unknown_cpsat_parameter_is_a_solver_error() -> None:
         solve(synthetic(seed=0), "cpsat", FIXED_FULL, params={"no_such_parameter": 1})
 
 
-def _optimum(model: EasdstCpModel) -> int:
+def _optimum(model: CpSatModel) -> int:
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
     solver.parameters.max_time_in_seconds = 30
@@ -112,37 +116,38 @@ def _optimum(model: EasdstCpModel) -> int:
 
 def test_symmetry_breaking_keeps_the_optimum_of_identical_robots() -> None:
     base = synthetic(seed=6, robots=3, tasks=5, capacity=1, battery=0.15)
-    ci = base.replace(start_node=[0, 0, 0], e0=[int(base.e0[0])] * 3)
+    compiled = base.replace(start_node=[0, 0, 0], e0=[int(base.e0[0])] * 3)
     for variant in (FIXED_FULL, Variant("free", "partial")):
-        args = (ci, variant, int(ci.deadline.max()), 0)
-        assert _optimum(EasdstCpModel(*args)) == _optimum(EasdstCpModel(*args, symmetry=False))
+        args = (compiled, variant, int(compiled.deadline.max()), 0)
+        assert _optimum(CpSatModel(*args)) == _optimum(CpSatModel(*args, symmetry=False))
 
 
 def test_canonical_robot_order_sorts_identical_robots_by_first_task() -> None:
     base = synthetic(seed=6, robots=3, tasks=6)
-    ci = base.replace(start_node=[0, 0, 0], e0=[int(base.e0[0])] * 3)
-    plan = schedule_to_plan(ci, feasible_particles(ci, 1)[0].schedule)  # type: ignore[arg-type]
+    compiled = base.replace(start_node=[0, 0, 0], e0=[int(base.e0[0])] * 3)
+    plan = schedule_to_plan(compiled, feasible_particles(compiled, 1)[0].schedule)  # type: ignore[arg-type]
     assert plan is not None
     firsts = [
-        min((v.task for v in s), default=ci.n_tasks) for s in canonical_robot_order(ci, plan).robots
+        min((v.task for v in s), default=compiled.n_tasks)
+        for s in canonical_robot_order(compiled, plan).robots
     ]
     assert firsts == sorted(firsts)
 
 
 @pytest.mark.parametrize("variant", [FIXED_FULL, Variant("free", "partial")])
 def test_optional_workload_constraints_keep_the_optimum(variant: Variant) -> None:
-    ci = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
-    plain = solve(ci, "cpsat", variant, time_limit=30)
-    strong = solve(ci, "cpsat", variant, time_limit=30, params={"workload": True})
+    compiled = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
+    plain = solve(compiled, "cpsat", variant, time_limit=30)
+    strong = solve(compiled, "cpsat", variant, time_limit=30, params={"workload": True})
     assert plain.status == strong.status == "optimal"
     assert plain.objective == strong.objective
 
 
 def test_workload_constraints_accept_a_complete_hint() -> None:
-    ci = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
-    for hint in feasible_particles(ci, 2):
+    compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
+    for hint in feasible_particles(compiled, 2):
         fixed = solve(
-            ci,
+            compiled,
             "cpsat",
             FIXED_FULL,
             warm_start=hint,

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import pyomo.environ as pyo
 import pytest
-from pyomo.repn import generate_standard_repn
 
 from easdst.compiled import synthetic
 from easdst.errors import SolverError
 from easdst.result import Variant
 from easdst.solvers import solve
 from formulation.common import frame
-from formulation.milp import EasdstMilp
+from formulation.milp import MilpModel, highs_model
 from tests.formulation.test_cpsat import feasible_particles
 
 
@@ -31,24 +30,23 @@ def test_unknown_milp_backend_is_a_solver_error() -> None:
 
 @pytest.mark.parametrize("variant", [Variant("fixed", "full"), Variant("free", "partial")])
 def test_big_m_values_come_from_the_horizon_not_a_generic_constant(variant: Variant) -> None:
-    ci = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
-    fr = frame(ci, variant, None)
-    milp = EasdstMilp(ci, variant, fr.horizon, fr.bound)
-    top = int(ci.e_max.max())
-    max_dur = max(ci.charge_time(c, top) for c in range(ci.n_chargers))
-    limit = max(fr.horizon + max_dur + int(ci.leg_time.max()), milp.E, int(ci.e_max.sum()))
-    limit = max(limit, int(ci.charge_rate.max()))
-    largest = 0.0
-    for con in milp.m.component_data_objects(pyo.Constraint, active=True):
-        repn = generate_standard_repn(con.body)
-        largest = max([largest] + [abs(c) for c in repn.linear_coefs])
+    compiled = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
+    fr = frame(compiled, variant, None)
+    milp = MilpModel(compiled, variant, fr.horizon, fr.bound)
+    top = int(compiled.e_max.max())
+    max_dur = max(compiled.charge_time(c, top) for c in range(compiled.n_chargers))
+    limit = max(
+        fr.horizon + max_dur + int(compiled.leg_time.max()), milp.E, int(compiled.e_max.sum())
+    )
+    limit = max(limit, int(compiled.charge_rate.max()))
+    largest = max(abs(v) for v in milp.lp.value)
     assert 0 < largest <= limit
 
 
 def test_warm_started_milp_is_never_worse_than_its_hint() -> None:
-    ci = synthetic(seed=5, robots=3, tasks=8, capacity=1, battery=0.2)
-    for hint in feasible_particles(ci, 2, seed=2):
-        res = solve(ci, "milp", Variant("free", "full"), warm_start=hint, time_limit=1)
+    compiled = synthetic(seed=5, robots=3, tasks=8, capacity=1, battery=0.2)
+    for hint in feasible_particles(compiled, 2, seed=2):
+        res = solve(compiled, "milp", Variant("free", "full"), warm_start=hint, time_limit=1)
         assert res.stats["start"] == "warm_start"
         assert res.objective is not None and hint.objective is not None
         assert res.objective <= hint.objective
@@ -56,8 +54,8 @@ def test_warm_started_milp_is_never_worse_than_its_hint() -> None:
 
 
 def test_time_limited_milp_reports_status_and_bound_honestly() -> None:
-    ci = synthetic(seed=11, robots=3, tasks=10, capacity=1, battery=0.2)
-    res = solve(ci, "milp", Variant("free", "partial"), time_limit=1)
+    compiled = synthetic(seed=11, robots=3, tasks=10, capacity=1, battery=0.2)
+    res = solve(compiled, "milp", Variant("free", "partial"), time_limit=1)
     assert res.status in ("time_limit", "optimal")
     if res.objective is not None:
         assert res.bound is not None and res.bound <= res.objective
@@ -66,21 +64,23 @@ def test_time_limited_milp_reports_status_and_bound_honestly() -> None:
 
 @pytest.mark.parametrize("variant", [Variant("fixed", "full"), Variant("free", "partial")])
 def test_milp_start_from_a_decoder_schedule_satisfies_every_constraint(variant: Variant) -> None:
-    from pyomo.contrib.solver.common.factory import SolverFactory
+    import highspy
+    import numpy as np
 
     from formulation.common import schedule_to_plan
 
-    ci = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
-    for hint in feasible_particles(ci, 2):
-        plan = schedule_to_plan(ci, hint.schedule)  # type: ignore[arg-type]
+    compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
+    for hint in feasible_particles(compiled, 2):
+        plan = schedule_to_plan(compiled, hint.schedule)  # type: ignore[arg-type]
         assert plan is not None
-        fr = frame(ci, variant, hint)
-        milp = EasdstMilp(ci, variant, fr.horizon, fr.bound)
+        fr = frame(compiled, variant, hint)
+        milp = MilpModel(compiled, variant, fr.horizon, fr.bound)
         milp.warm_start(fr.plan)  # type: ignore[arg-type]
-        for var in milp.m.component_data_objects(pyo.Var):
-            if var.is_integer():
-                var.fix()
-        res = SolverFactory("highs").solve(
-            milp.m, threads=1, load_solutions=False, raise_exception_on_nonoptimal_result=False
-        )
-        assert res.incumbent_objective == fr.plan.makespan(ci)  # type: ignore[union-attr]
+        h = highs_model(milp.lp)
+        start = milp.start_values
+        assert start is not None
+        for k in np.flatnonzero(milp.lp.integer):  # fix every integer column to its start
+            h.changeColBounds(int(k), float(start[k]), float(start[k]))
+        h.run()
+        assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        assert round(h.getInfo().objective_function_value) == fr.plan.makespan(compiled)  # type: ignore[union-attr]
