@@ -280,8 +280,9 @@ class CpSatModel:
         self.ready: dict[tuple[int, int], Any] = {}
         self.held: dict[tuple[int, int], Any] = {}
         self.legs: dict[tuple[str, int, int, int], Any] = {}
+        self.place = self._places()
         for r in self.robots:
-            nodes = [int(compiled.start_node[r])]
+            nodes = [self.place[int(compiled.start_node[r])]]
             node: Any = nodes[0]
             ready: Any = 0
             held: Any = int(compiled.e0[r])
@@ -290,7 +291,7 @@ class CpSatModel:
                 self.arrivals[j].append(self._chain_arrival(r, j, sorted(set(nodes))))
                 if j + 1 == compiled.n_tasks:
                     break
-                on, drop = self.assign[r, j], int(compiled.drop_node[j])
+                on, drop = self.assign[r, j], self.place[int(compiled.drop_node[j])]
                 nodes.append(drop)
                 node = self._pass_on(on, node, drop, sorted(set(nodes)), f"node[{r},{j + 1}]")
                 ready = self._pass_on(on, ready, self.end[j], (0, h), f"ready[{r},{j + 1}]")
@@ -298,6 +299,21 @@ class CpSatModel:
                     hi = max(top, int(compiled.e0[r]))
                     name = f"held[{r},{j + 1}]"
                     held = self._pass_on(on, held, self._held_after(j), (0, hi), name)
+
+    def _places(self) -> dict[int, int]:
+        """Each start and drop node mapped to the first node with the same outgoing legs.
+
+        Legs out of two such nodes cost the same time and energy to everywhere (one sorting
+        station is the drop node of many tasks), so the chain tracks the class, not the node:
+        Scenario A at M = 40 has 10 classes for 46 nodes.
+        """
+        compiled, net = self.compiled, self.compiled.leg_net()
+        first: dict[tuple[bytes, bytes], int] = {}
+        place: dict[int, int] = {}
+        for p in sorted({int(p) for p in (*compiled.start_node, *compiled.drop_node)}):
+            key = (compiled.leg_time[p].tobytes(), net[p].tobytes())
+            place[p] = first.setdefault(key, p)
+        return place
 
     def _pass_on(self, on: Any, before: Any, done: Any, domain: Any, name: str) -> Any:
         """A chain variable: ``done`` if the robot does the task (``on``), else ``before``."""
@@ -534,7 +550,7 @@ class CpSatModel:
     def _hint_chains(self, state: _PlanState) -> None:
         compiled, md = self.compiled, self.model
         for r in self.robots:
-            node, ready, held = int(compiled.start_node[r]), 0, int(compiled.e0[r])
+            node, ready, held = self.place[int(compiled.start_node[r])], 0, int(compiled.e0[r])
             for j in self.tasks:
                 for chain, value in ((self.node, node), (self.ready, ready), (self.held, held)):
                     if not isinstance(chain[r, j], int):
@@ -546,7 +562,7 @@ class CpSatModel:
                         if leg is not None:
                             md.add_hint(leg, int(table[node, b]))
                 if state.robot[j] == r:
-                    node, ready = int(compiled.drop_node[j]), state.end(j)
+                    node, ready = self.place[int(compiled.drop_node[j])], state.end(j)
                     held = state.held_after[j] if self.variant.aware else held
 
     def _hint_detours(self, state: _PlanState) -> None:
