@@ -406,11 +406,11 @@ class Budget:
     def for_solver(self) -> float:
         """Seconds to give the solver call: what is left, less a reserve for reading its answer.
 
-        The reserve (5 % of the limit, between 0.05 and 1 s) covers reading the plan and
+        The reserve (10 % of the limit, between 0.1 and 2 s) covers reading the plan and
         building the result, and a solver's overshoot of its own limit (HiGHS: about 0.4 s
-        on Scenario B).
+        on Scenario B at load 6; both solvers about 0.1 s on a 1 s limit at load 7).
         """
-        reserve = min(1.0, max(0.05, 0.05 * self.limit))
+        reserve = min(2.0, max(0.1, 0.1 * self.limit))
         return max(0.01, self.remaining() - reserve)
 
     def check(self, stage: str) -> None:

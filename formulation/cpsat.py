@@ -141,8 +141,9 @@ class CpSatModel:
         bound: int,
         symmetry: bool = True,
         workload: bool = False,
+        budget: Budget | None = None,
     ) -> None:
-        self.compiled, self.variant = compiled, variant
+        self.compiled, self.variant, self.budget = compiled, variant, budget
         self.horizon, self.bound = horizon, bound
         self.symmetry, self.workload = symmetry, workload
         self.model = cp_model.CpModel()
@@ -155,21 +156,28 @@ class CpSatModel:
 
     def add_constraints(self) -> None:
         """The table of contents: SPEC section 4's families in order, then redundant ones."""
-        self._assignment()
-        self._sequence()
-        self._travel()
-        self._energy()
-        self._reserve()
-        self._charging()
-        self._charger_capacity()
-        self._deadlines()
-        self._order_sequence()
-        self._makespan()
-        self._robot_no_overlap()
-        if self.workload:
-            self._robot_workload()
-        if self.symmetry:
-            self._symmetry()
+        for family in (
+            self._assignment,
+            self._sequence,
+            self._travel,
+            self._energy,
+            self._reserve,
+            self._charging,
+            self._charger_capacity,
+            self._deadlines,
+            self._order_sequence,
+            self._makespan,
+            self._robot_no_overlap,
+            *([self._robot_workload] if self.workload else []),
+            *([self._symmetry] if self.symmetry else []),
+        ):
+            family()
+            self._tick(family.__name__)
+
+    def _tick(self, stage: str) -> None:
+        """Stop building when the budget is spent (:meth:`formulation.common.Budget.check`)."""
+        if self.budget is not None:
+            self.budget.check(f"building {stage.lstrip('_')}")
 
     # ----------------------------------------------------------------- variables
     def _variables(self) -> None:
@@ -240,6 +248,7 @@ class CpSatModel:
         self.arc: dict[tuple[int, int, int], Any] = {}
         self.idle = {r: md.new_bool_var(f"idle[{r}]") for r in self.robots}
         for r in self.robots:
+            self._tick("sequence")
             arcs: list[tuple[int, int, Any]] = [(DEPOT, DEPOT, self.idle[r])]
             for j in self.tasks:
                 arcs.append((j + 1, j + 1, ~self.assign[r, j]))
@@ -354,6 +363,7 @@ class CpSatModel:
         # SPEC 4 (Eq 29): legs between tasks are sequence-dependent setups, direct or via a charger.
         compiled, md = self.compiled, self.model
         for j in self.tasks:
+            self._tick("travel")
             pick = int(compiled.pick_node[j])
             for arr in self.arrivals[j]:
                 direct = arr.when + ([self.direct[j]] if self.variant.aware else [])
@@ -376,6 +386,7 @@ class CpSatModel:
         compiled, md = self.compiled, self.model
         net = compiled.leg_net()
         for j in self.tasks:
+            self._tick("energy")
             pick = int(compiled.pick_node[j])
             for arr in self.arrivals[j]:
                 md.add(self.energy_in[j] == arr.held - arr.leg_net(pick)).only_enforce_if(
@@ -705,7 +716,7 @@ def _run(
     compiled: CompiledInstance, options: SolveOptions, fr: Frame, budget: Budget
 ) -> tuple[Outcome, dict[str, Any]]:
     flags = {k: bool(options.params[k]) for k in MODEL_PARAMS if k in options.params}
-    model = CpSatModel(compiled, options.variant, fr.horizon, fr.bound, **flags)
+    model = CpSatModel(compiled, options.variant, fr.horizon, fr.bound, **flags, budget=budget)
     if fr.plan is not None:
         model.warm_start(fr.plan)
     budget.check("building the model")

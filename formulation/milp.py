@@ -274,8 +274,12 @@ class MilpModel:
             self._symmetry,
         ):
             family()
-            if self.budget is not None:
-                self.budget.check(f"building {family.__name__.lstrip('_')}")
+            self._tick(family.__name__)
+
+    def _tick(self, stage: str) -> None:
+        """Stop building when the budget is spent (:meth:`formulation.common.Budget.check`)."""
+        if self.budget is not None:
+            self.budget.check(f"building {stage.lstrip('_')}")
 
     # ----------------------------------------------------------------- variables
     def _arcs(self) -> list[tuple[int, int, int]]:
@@ -368,6 +372,7 @@ class MilpModel:
         # SPEC 4 (Eq 29): legs between tasks are sequence-dependent setups, direct or via a charger.
         compiled, lp, H = self.compiled, self.lp, self.H
         for j in self.tasks:
+            self._tick("travel")
             pick = int(compiled.pick_node[j])
             for use, ready, _, node in self.arrivals[j]:
                 leg = int(compiled.leg_time[node, pick])
@@ -395,6 +400,7 @@ class MilpModel:
             lp.add("energy", lhs >= rhs - E * off)
 
         for j in self.tasks:
+            self._tick("energy")
             pick = int(compiled.pick_node[j])
             for use, _, held, node in self.arrivals[j]:
                 equal(self.energy_in[j], held - int(net[node, pick]), 2 - use - self.direct[j])
@@ -457,6 +463,8 @@ class MilpModel:
                     Lin.total(self.slot[j, c, k] for k in slots) == self.charge[j, c],
                 )
             for j, j2 in pairs:
+                if j2 == j + 1:
+                    self._tick("charger capacity")
                 end_j = self.charge_start[j] + self.charge_dur[j]
                 end_j2 = self.charge_start[j2] + self.charge_dur[j2]
                 first = self.before[j, j2]

@@ -155,3 +155,77 @@ def test_workload_constraints_accept_a_complete_hint() -> None:
             params={"fix_variables_to_their_hinted_value": True, "workload": True},
         )
         assert fixed.stats["cp_status"] == "OPTIMAL"
+
+
+def test_root_bound_of_an_aware_variant_includes_its_unaware_relaxation() -> None:
+    from formulation.bounds import lower_bound
+    from formulation.common import root_bound
+
+    compiled = synthetic(seed=5, robots=4, tasks=12, capacity=1, battery=0.2)
+    for variant in (FIXED_FULL, Variant("free", "partial")):
+        eu = Variant(variant.sequence, variant.charging, "unaware")
+        assert root_bound(compiled, variant) == max(
+            lower_bound(compiled, variant), lower_bound(compiled, eu)
+        )
+
+
+@pytest.mark.parametrize("solver", ["cpsat", "milp"])
+def test_time_limit_is_wall_time_of_the_whole_solve(solver: str) -> None:
+    import time
+
+    from easdst.solvers import get_solver
+
+    get_solver(solver)  # import the module (and its solver library) before the clock starts
+    compiled = synthetic(seed=5, robots=6, tasks=40, capacity=1, battery=0.2)
+    t0 = time.perf_counter()
+    res = solve(compiled, solver, Variant("free", "partial"), time_limit=1.0)
+    # generous for a loaded machine; before, the MILP spent its whole limit in HiGHS after
+    # building the model (Scenario B: 71 s for --time-limit 20)
+    assert time.perf_counter() - t0 < 2.0  # the registry's verify included
+    assert res.runtime_s <= 1.25
+    assert res.objective is not None and res.bound is not None and res.bound <= res.objective
+
+
+@pytest.mark.parametrize("solver", ["cpsat", "milp"])
+def test_a_limit_spent_before_the_solver_starts_returns_the_start_plan(solver: str) -> None:
+    compiled = synthetic(seed=5, robots=4, tasks=12, capacity=1, battery=0.2)
+    res = solve(compiled, solver, FIXED_FULL, time_limit=1e-6)
+    assert res.stats["start"] == "greedy"
+    assert res.stats["termination"].startswith("time limit while")
+    assert res.status == "time_limit" and res.schedule is not None
+    assert res.stats["verified"] is True
+
+
+def _frame(plan: object, bound: int) -> object:
+    from formulation.common import Frame
+
+    return Frame(plan, "greedy" if plan is not None else "horizon", 900, bound)  # type: ignore[arg-type]
+
+
+def test_exact_result_without_plan_or_proof_is_no_solution_with_the_root_bound() -> None:
+    from formulation.common import NO_SOLUTION, Budget, Outcome, exact_result
+
+    compiled = synthetic(seed=3, robots=3, tasks=7)
+    res = exact_result(
+        compiled, "cpsat", FIXED_FULL, _frame(None, 400), Outcome(bound=350), Budget(1.0), {}
+    )  # type: ignore[arg-type]
+    assert res.status == NO_SOLUTION and res.schedule is None and res.objective is None
+    assert res.bound == 400  # the largest valid bound: the root bound beats the solver's
+
+
+def test_exact_result_is_optimal_only_when_the_bound_meets_the_objective() -> None:
+    from formulation.common import Budget, Outcome, exact_result
+
+    compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
+    plan = schedule_to_plan(compiled, feasible_particles(compiled, 1)[0].schedule)  # type: ignore[arg-type]
+    assert plan is not None
+    span = plan.makespan(compiled)
+    fr = _frame(plan, span - 10)
+    below = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span - 5), Budget(1), {})  # type: ignore[arg-type]
+    assert below.status == "time_limit" and below.bound == span - 5
+    met = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span), Budget(1), {})  # type: ignore[arg-type]
+    assert met.status == "optimal" and met.bound == met.objective == span
+    with pytest.raises(RuntimeError, match="bound"):
+        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span + 1), Budget(1), {})  # type: ignore[arg-type]
+    with pytest.raises(RuntimeError, match="infeasible"):
+        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(infeasible=True), Budget(1), {})  # type: ignore[arg-type]

@@ -85,3 +85,69 @@ def test_capacity_constraint_changes_the_optimum() -> None:
     )
     assert loose.objective is not None and tight.objective is not None
     assert loose.objective < tight.objective
+
+
+SPEC_FAMILIES = [
+    "_assignment",
+    "_sequence",
+    "_travel",
+    "_energy",
+    "_reserve",
+    "_charging",
+    "_charger_capacity",
+    "_deadlines",
+    "_order_sequence",
+    "_makespan",
+]
+
+
+def _families(cls: type) -> list[str]:
+    """The ``self._name`` methods that ``cls.add_constraints`` calls or lists, in order."""
+    import ast
+    import inspect
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls.add_constraints)))
+    return [
+        node.attr
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute)
+        and isinstance(node.value, ast.Name)
+        and node.value.id == "self"
+        and node.attr.startswith("_")
+        and callable(getattr(cls, node.attr, None))
+    ]
+
+
+def test_both_exact_models_list_the_spec_families_in_the_same_order() -> None:
+    import inspect
+
+    from formulation.cpsat import CpSatModel
+    from formulation.milp import MilpModel
+
+    for cls in (CpSatModel, MilpModel):
+        names = _families(cls)
+        assert names[: len(SPEC_FAMILIES)] == SPEC_FAMILIES, cls.__name__
+        assert not set(names[len(SPEC_FAMILIES) :]) & set(SPEC_FAMILIES), cls.__name__
+        for name in SPEC_FAMILIES:  # each family opens with its SPEC reference
+            body = inspect.getsource(getattr(cls, name)).splitlines()
+            assert body[1].strip().startswith("# SPEC 4"), f"{cls.__name__}.{name}"
+
+
+@pytest.mark.parametrize("variant", ["fixed-full", "free-partial", "fixed-EU"])
+@pytest.mark.parametrize("name", ["capacity-binds", "two-chargers"])
+def test_posted_root_bound_never_cuts_off_the_optimum(name: str, variant: str) -> None:
+    from ortools.sat.python import cp_model
+
+    from formulation.common import root_bound
+    from formulation.cpsat import CpSatModel
+
+    compiled = instance(name)
+    proven = solved(name, variant, "cpsat")
+    assert root_bound(compiled, VARIANTS[variant]) <= proven.objective  # type: ignore[operator]
+    model = CpSatModel(compiled, VARIANTS[variant], int(compiled.deadline.max()), 0)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_time_in_seconds = 30
+    assert solver.solve(model.model) == cp_model.OPTIMAL
+    assert int(solver.objective_value) == proven.objective  # the same optimum with bound 0
