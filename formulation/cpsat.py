@@ -51,16 +51,30 @@ the redundant families under their own names. Decisions, family by family:
 ``energy=unaware`` leaves ``_energy``, ``_reserve``, ``_charging`` and ``_charger_capacity``
 empty.
 
-Fixed sequence, measured before (forward arc literals and a circuit per robot) and after (the
-chain), one worker, 30 s, start plan from greedy, fixed/full/EA:
+Fixed sequence, measured (``/tmp`` script, not committed: build the model, hint the greedy
+plan, solve with one worker for 30 s) before (forward arc literals and a circuit per robot) and
+after (the chain over places, ``_places``), fixed/full/EA; "presolve" is the time of the first
+search line in the log; load = ``uptime`` one-minute average of the shared 2-core machine:
 
-============================  ==========  ============  ========================  =======
-instance                      model       presolve (s)  first / best in 30 s      bound
-============================  ==========  ============  ========================  =======
-Scenario A, M = 40, seed 0    arcs        5.5           8494 (hint) / 8494        6428
-(5771 vars, 21101 cons)       chain       see below     see below                 see below
-frontier N = 4, M = 12        arcs        0.08          9173 / 7642               4299
-============================  ==========  ============  ========================  =======
+==================  =======  ====  ===============  ============  =====================  =====
+instance            model    load  vars / cons      presolve (s)  hint; best (at s)      bound
+==================  =======  ====  ===============  ============  =====================  =====
+Scenario A, M = 40  arcs     1.4   5,771 / 21,101   5.5           8494; 8494             6428
+Scenario A, M = 40  arcs     9.0   5,771 / 21,101   not done      none (UNKNOWN)         -
+Scenario A, M = 40  chain    8.1   2,243 / 4,556    3.4           8494; 8494             6934
+Scenario A, M = 40  chain    10.6  2,243 / 4,556    3.0           8494; 8494             6934
+frontier N=4 M=12   arcs     1.4   523 / 1,585      0.08          9173; 7642 (26.0)      4299
+frontier N=4 M=12   arcs     9.0   523 / 1,585      1.3           9173; 7733 (23.6)      4299
+frontier N=4 M=12   chain    10.6  467 / 942        0.4           9173; 7635 (5.8)       4299
+==================  =======  ====  ===============  ============  =====================  =====
+
+(Scenario A: ``easdst generate --preset paper-a --tasks 40 --seed 0``; frontier: ``--preset
+random --robots 4 --tasks 12 --battery-wh 1 --full-charge-s 300 --deadline-slack 5 --seed 0``.)
+The arc model at load 9 hit its limit inside presolve and lost even the hint. Tracking nodes
+instead of places gave the same model size but a presolve of 7.2 s at load 3.4: every task
+has its own drop node, so the node domains grew to M values. Neither model improves on the
+greedy hint at M = 40 in 30 s with one worker; the bound 6934 is the root bound (its EU
+relaxation), CP-SAT's search does not raise it. Kept: the chain.
 
 The horizon and start plan come from :func:`formulation.common.frame`; the start plan hints
 every variable; the result (:func:`formulation.common.exact_result`) is never worse than it.

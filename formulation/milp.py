@@ -35,20 +35,29 @@ over integer column indices, and stored as CSR rows (:class:`Rows`). ``milp`` an
 ``milp:highs`` pass the arrays to highspy in one call (``passModel``); ``milp:gurobi``,
 ``milp:cplex``, ``milp:scip`` and ``milp:cbc`` get the same rows as a Pyomo model
 (:func:`to_pyomo`, through ``pyomo.environ.SolverFactory``, when installed; a missing one is a
-one-line :class:`SolverError`). Decision, measured on Scenario B (paper-b, N = 10, M = 100,
-seed 0, fixed/full/EA, ``easdst solve --solver milp --time-limit 20``): with the Pyomo model
-the command took 71 s wall (load 2.2-3.6: 12 s to build 326,430 rows, ~50 s for Pyomo to pass
-them to HiGHS, then HiGHS's own 20 s); summing task-pair arcs over robots cut that to 59,330
-rows but Pyomo still spent 8-13 s building them and 13 s writing them (load 9), before HiGHS
-started. With the rows below: see the numbers under "Time limit".
+one-line :class:`SolverError`). Decision, measured on Scenario B (``easdst generate --preset
+paper-b --robots 10 --seed 0``, N = 10, M = 100, fixed/full/EA, ``easdst solve --solver milp
+--time-limit 20``), load = ``uptime`` one-minute average of the shared 2-core machine:
+
+* Pyomo model, rows per robot: 71 s wall for the command at load 2.2-3.6 (12 s to build
+  326,430 rows, about 50 s for Pyomo to pass them to HiGHS, then HiGHS's own 20 s).
+* Pyomo model, task-pair rows summed over robots: 59,330 rows, but Pyomo still spent 8-10 s
+  building them and about 33 s passing them to HiGHS (42.9 s before HiGHS could start, load
+  7-9; writing an LP file instead took 12.9 s).
+* These rows: built in 2.5-2.9 s, passed to HiGHS in 0.3-0.5 s; the command returns in
+  22.1-23.2 s wall (``runtime_s`` 19.3-20.6 s) at load 5.5-11. Objective 12549 (the greedy
+  start; HiGHS finds nothing better in the time), bound 10543 (the root bound with its EU
+  relaxation; 9967 before).
 
 HiGHS threads are global to a process, so HiGHS always runs with ``threads=1``
 (``options.workers`` is ignored for it). ``mip_rel_gap=0`` and ``mip_abs_gap=0.5`` make
 "optimal" a proof for the integer makespan.
 
 Time limit: ``options.time_limit`` is wall time from the start of :func:`solve`; the model is
-built family by family and checked against the budget after each, and HiGHS gets only what is
-left.
+built family by family and checked against the budget after each family and each task, and
+HiGHS gets what is left less a reserve (:meth:`formulation.common.Budget.for_solver`). HiGHS
+overshoots its own limit by 0.4-0.7 s on Scenario B at load 6-11, so ``runtime_s`` can still
+exceed the limit by a fraction of a second on a loaded machine.
 
 The start plan (warm start or greedy, as in CP-SAT) is a MIP start of every integer column
 (arcs, times, charges, slots by first-fit colouring, order of slot pairs, latest task per
@@ -585,13 +594,16 @@ class MilpModel:
     # ---------------------------------------------------------------- solution
     def route_plan(self, x: np.ndarray) -> RoutePlan:
         """Read the robots' sequences and times from column values ``x``."""
+        succ: dict[int, dict[int, int]] = {r: {} for r in self.robots}
+        for (r, a, b), lit in self.arc.items():  # one pass: N * M^2 arcs on Scenario B
+            if _on(lit, x):
+                succ[r][a] = b
         robots: list[list[Visit]] = []
         for r in self.robots:
-            succ = {a: b for (rr, a, b), lit in self.arc.items() if rr == r and _on(lit, x)}
-            seq, node = [], succ.get(0, self.sink)
+            seq, node = [], succ[r].get(0, self.sink)
             while node != self.sink:
                 seq.append(self._visit(node - 1, x))
-                node = succ[node]
+                node = succ[r][node]
             robots.append(seq)
         return RoutePlan(robots)
 
@@ -610,7 +622,9 @@ class MilpModel:
 
 
 def _on(lit: Lin, x: np.ndarray) -> bool:
-    return value_of(lit, x) > 0.5
+    """A binary column (``1 * column``) is set in ``x``."""
+    ((col, _),) = lit.terms.items()
+    return bool(x[col] > 0.5)
 
 
 def _ceil(value: float | None) -> int | None:

@@ -84,3 +84,16 @@ def test_milp_start_from_a_decoder_schedule_satisfies_every_constraint(variant: 
         h.run()
         assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         assert round(h.getInfo().objective_function_value) == fr.plan.makespan(compiled)  # type: ignore[union-attr]
+
+
+def test_pyomo_export_for_other_back_ends_has_the_same_optimum() -> None:
+    from pyomo.contrib.solver.common.factory import SolverFactory
+
+    from formulation.milp import to_pyomo
+
+    compiled = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
+    variant = Variant("fixed", "full")
+    fr = frame(compiled, variant, None)
+    milp = MilpModel(compiled, variant, fr.horizon, fr.bound)
+    res = SolverFactory("highs").solve(to_pyomo(milp.lp), threads=1, rel_gap=0, abs_gap=0.5)
+    assert round(res.incumbent_objective) == solve(compiled, "milp", variant).objective
