@@ -132,6 +132,8 @@ def test_both_exact_models_list_the_spec_families_in_the_same_order() -> None:
         for name in SPEC_FAMILIES:  # each family opens with its SPEC reference
             body = inspect.getsource(getattr(cls, name)).splitlines()
             assert body[1].strip().startswith("# SPEC 4"), f"{cls.__name__}.{name}"
+        lines = [inspect.getsourcelines(getattr(cls, name))[1] for name in SPEC_FAMILIES]
+        assert lines == sorted(lines), f"{cls.__name__}: the file lists them in another order"
 
 
 @pytest.mark.parametrize("variant", ["fixed-full", "free-partial", "fixed-EU"])
