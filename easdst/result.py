@@ -19,7 +19,14 @@ from typing import Any, Literal
 from easdst.errors import EasdstError
 
 Status = Literal["optimal", "feasible", "infeasible", "time_limit", "error"]
-STATUSES: tuple[str, ...] = ("optimal", "feasible", "infeasible", "time_limit", "error")
+STATUSES: tuple[str, ...] = (
+    "optimal",
+    "feasible",
+    "infeasible",
+    "time_limit",
+    "no_solution",
+    "error",
+)
 EVENT_KINDS: tuple[str, ...] = ("travel", "wait", "charge", "task")
 
 
