@@ -24,9 +24,18 @@ cannot be done by any robot even from a full battery at the best charger.
 
 Caching: :func:`compile_instance` keeps the last 32 results in memory, keyed by the SHA-256 of
 the instance's canonical JSON plus a hash of the physics source files, and also stores each
-result as JSON under ``$EASDST_CACHE_DIR`` (default ``~/.cache/easdst/compiled``), so worker
-processes of a benchmark compile each instance once. ``EASDST_NO_DISK_CACHE=1`` disables the
-disk cache; a corrupt cache file is ignored and rewritten.
+result as JSON under ``compiled/`` of the one cache folder (:func:`easdst.paths.cache_dir`:
+``$EASDST_CACHE_DIR``, default the user cache dir), so worker processes of a benchmark compile
+each instance once. ``EASDST_NO_DISK_CACHE=1`` disables the disk cache. A cache file records its
+key and the SHA-256 of its content; one whose key or hash does not match (corrupt or edited) is
+ignored and rewritten, never trusted. ``easdst check`` bypasses the disk cache altogether
+(``use_cache=False``).
+
+Refusals before any work (issue 16): an instance whose compiled arrays would not fit in memory
+(:func:`check_size`, from the counts alone, before validation), and, before a solver runs,
+an instance no schedule can satisfy (:func:`check_possible`: an order deadline below a lower
+bound on its completion, or no robot able to reach a charger or do a task from its initial
+charge).
 """
 
 from __future__ import annotations
@@ -44,7 +53,7 @@ import numpy as np
 from easdst import constants as K
 from easdst.compiled import CompiledInstance
 from easdst.energy import handling_cost, leg_cost
-from easdst.errors import InstanceError
+from easdst.errors import InfeasibleInstanceError, InstanceError
 from easdst.harvest import mean_profile_factor, path_harvest_j, paths_harvest_j, point_harvest_j
 from easdst.instance import InfeasibleTaskError, check_instance, dump_instance, load_instance
 from easdst.schema import Instance
@@ -84,17 +93,27 @@ def cache_key(inst: Instance) -> str:
 def _cache_dir() -> Path | None:
     if os.environ.get("EASDST_NO_DISK_CACHE"):
         return None
-    root = os.environ.get("EASDST_CACHE_DIR")
-    return Path(root) if root else Path.home() / ".cache" / "easdst" / "compiled"
+    from easdst.paths import cache_dir
+
+    return cache_dir("compiled")
+
+
+def _sha(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _disk_get(key: str) -> CompiledInstance | None:
+    """The cached compilation of ``key``, or None when absent, corrupt or tampered with."""
     d = _cache_dir()
     if d is None:
         return None
     try:
-        return CompiledInstance.from_dict(json.loads((d / f"{key}.json").read_text()))
-    except (OSError, ValueError, KeyError, TypeError, InstanceError):
+        wrapper = json.loads((d / f"{key}.json").read_text(encoding="utf-8"))
+        body = wrapper["compiled"]
+        if wrapper.get("key") != key or wrapper.get("sha256") != _sha(body):
+            return None  # edited or copied from another key: recompile
+        return CompiledInstance.from_dict(json.loads(body))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, InstanceError):
         return None
 
 
@@ -102,18 +121,99 @@ def _disk_put(key: str, compiled: CompiledInstance) -> None:
     d = _cache_dir()
     if d is None:
         return
+    body = compiled.to_json()
     try:
         d.mkdir(parents=True, exist_ok=True)
         tmp = d / f".{key}.{os.getpid()}.tmp"
-        tmp.write_text(compiled.to_json())
+        tmp.write_text(json.dumps({"key": key, "sha256": _sha(body), "compiled": body}))
         os.replace(tmp, d / f"{key}.json")
     except OSError:
         pass
 
 
+# --------------------------------------------------------------------- sizes
+#: Bytes per (node, node) pair while compiling: three int64 leg matrices, their float
+#: sources, the net-energy matrix, and the shortest paths between positions (Python objects).
+_BYTES_PER_PAIR = 8 * 8 + 400
+
+
+def compiled_bytes(n_robots: int, n_tasks: int, n_chargers: int) -> int:
+    """Estimated peak memory of compiling an instance of these sizes (nodes = robots + 2 tasks
+    + chargers; every matrix is nodes x nodes)."""
+    nodes = n_robots + 2 * n_tasks + n_chargers
+    return nodes * nodes * _BYTES_PER_PAIR
+
+
+def check_size(
+    n_robots: int, n_tasks: int, n_chargers: int, *, file: str | None = None, field: str = "tasks"
+) -> None:
+    """Refuse an instance whose compilation cannot fit in this machine's memory."""
+    from easdst.files import check_memory
+
+    check_memory(
+        compiled_bytes(n_robots, n_tasks, n_chargers),
+        f"compiling {n_robots} robots, {n_tasks} tasks and {n_chargers} chargers",
+        InstanceError,
+        file=file,
+        field=field,
+        fix="use fewer tasks (the legs are a nodes x nodes matrix)",
+    )
+
+
+# --------------------------------------------------------------------- impossible instances
+def check_possible(compiled: CompiledInstance, variant: object, *, file: str | None = None) -> None:
+    """Refuse, before any solver runs (SPEC section 10), an instance no schedule can satisfy.
+
+    * Deadlines (every variant): order m cannot end before any of its tasks can, and a task o
+      cannot end before ``min_r (leg_time[start_r, pick_o]) + task_time[o]`` (Eq 15).
+    * Energy (EA only): some robot must be able to move at all from its initial charge, either
+      to a charger or through a task with its reserve (Eq 16); otherwise nothing can be done.
+    """
+    c = compiled
+    first = c.leg_time[np.ix_(c.start_node, c.pick_node)].min(axis=0) + c.task_time
+    for m in range(c.n_orders):
+        tasks = c.tasks_of_order(m)
+        if len(tasks) == 0:
+            continue
+        earliest = int(first[tasks].max())
+        if earliest > int(c.deadline[m]):
+            raise InfeasibleInstanceError(
+                f"order {m}'s deadline {c.deadline[m] / 10:.1f} s is below the earliest time its "
+                f"tasks can end ({earliest / 10:.1f} s: the nearest robot drives straight to the "
+                "pick and does the task), so no schedule exists",
+                file=file,
+                field=f"orders[{m}].deadline_s",
+                fix="raise the deadline (or generate with a larger --deadline-slack)",
+            )
+    if not getattr(variant, "aware", True):
+        return
+    net = c.leg_energy - c.leg_harvest
+    to_charger = net[np.ix_(c.start_node, c.charger_node)].min(axis=1)
+    task_net = c.task_energy - c.task_harvest
+    to_task = (net[np.ix_(c.start_node, c.pick_node)] + task_net + c.reserve).min(axis=1)
+    if (c.e0 < np.minimum(to_charger, to_task)).all():
+        raise InfeasibleInstanceError(
+            "no robot can reach a charger or complete a task from its initial charge "
+            f"(largest e0 {int(c.e0.max())} mJ, the cheapest move needs "
+            f"{int(np.minimum(to_charger, to_task).min())} mJ)",
+            file=file,
+            field="robots[*].initial_charge",
+            fix="raise an initial_charge, or solve with --energy unaware",
+        )
+
+
 # --------------------------------------------------------------------- entry points
-def compile_instance(instance: Instance, *, file: str | None = None) -> CompiledInstance:
-    """Compile (or fetch from the cache) the integer data of ``instance``."""
+def compile_instance(
+    instance: Instance, *, file: str | None = None, use_cache: bool = True
+) -> CompiledInstance:
+    """Compile (or fetch from the cache) the integer data of ``instance``.
+
+    ``use_cache=False`` compiles afresh (the memory cache is neither read nor written, the disk
+    cache neither read nor written): what a verifier does.
+    """
+    if not use_cache:
+        check_instance(instance, file)
+        return _compile(instance, file)
     key = cache_key(instance)
     hit = _MEMORY.get(key)
     if hit is None:
@@ -137,26 +237,25 @@ def load_feasible_instance(path: str | os.PathLike[str]) -> Instance:
     return inst
 
 
-def load_compiled(path: str | os.PathLike[str]) -> CompiledInstance:
-    """Load an instance file and compile it (cached).
+def load_compiled(path: str | os.PathLike[str], *, use_cache: bool = True) -> CompiledInstance:
+    """Load an instance file and compile it (cached unless ``use_cache=False``).
 
     Also accepts the output of ``easdst compile FILE --json`` (a compiled instance).
     """
+    from easdst.files import read_json_object
+    from easdst.instance import instance_from_dict
+
     file = str(path)
-    try:
-        head = Path(path).read_text(encoding="utf-8")
-        data = json.loads(head)
-    except (OSError, ValueError):
-        data = None
-    if isinstance(data, dict) and "leg_time" in data and "units" in data:
+    data = read_json_object(path, InstanceError, what="instance file")
+    if "leg_time" in data and "units" in data:
         try:
             return CompiledInstance.from_dict(data)
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise InstanceError(f"bad compiled instance ({exc})", file=file) from None
         except InstanceError as exc:
             raise InstanceError(exc.detail, file=file, field=exc.field, fix=exc.fix) from None
-    inst = load_instance(path)
-    return compile_instance(inst, file=file)
+    inst = instance_from_dict(data, file)
+    return compile_instance(inst, file=file, use_cache=use_cache)
 
 
 # --------------------------------------------------------------------- compilation

@@ -146,10 +146,22 @@ def check_instance(inst: Instance, file: str | None = None) -> None:
 
 
 # --------------------------------------------------------------------- load / save
+def _check_counts(data: dict, file: str | None) -> None:
+    """Refuse, before validating 500k entries, an instance too large to compile here."""
+    from easdst.compile import check_size
+
+    def count(key: str) -> int:
+        value = data.get(key)
+        return len(value) if isinstance(value, list) else 0
+
+    check_size(count("robots"), count("tasks"), count("chargers"), file=file)
+
+
 def instance_from_dict(data: object, file: str | None = None) -> Instance:
     """Validate a decoded JSON object into an :class:`Instance` (no feasibility check)."""
     if not isinstance(data, dict):
         raise InstanceError("an instance file holds one JSON object", file=file, field="(root)")
+    _check_counts(data, file)
     try:
         inst = Instance.model_validate(data)
     except ValidationError as exc:
@@ -165,22 +177,10 @@ def load_instance(path: str | os.PathLike[str]) -> Instance:
     (cached) to check that every task can be done from a full battery and that every point of
     interest is reachable.
     """
+    from easdst.files import parse_json, read_text
+
     file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InstanceError("file not found", file=file, fix="check the path") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InstanceError(f"cannot read the file ({exc})", file=file) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InstanceError(
-            f"malformed JSON: {exc.msg}",
-            file=file,
-            field=f"line {exc.lineno} column {exc.colno}",
-            fix="fix the JSON syntax",
-        ) from None
+    data = parse_json(read_text(path, InstanceError), file, InstanceError)
     return instance_from_dict(data, file)
 
 

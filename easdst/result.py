@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from pydantic import BaseModel, ConfigDict, Field
+
 from easdst.errors import EasdstError
 
 Status = Literal["optimal", "feasible", "infeasible", "time_limit", "error"]
@@ -242,6 +244,7 @@ class Result:
     iterations: int | None = None
     evaluations: int | None = None
     verified: bool = False
+    instance_digest: str | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -265,6 +268,7 @@ class Result:
         return {
             "solver": self.solver,
             "instance": self.instance,
+            "instance_digest": self.instance_digest,
             "variant": self.variant.to_dict(),
             "status": self.status,
             "objective": self.objective,
@@ -308,6 +312,7 @@ class Result:
             iterations=data.get("iterations"),
             evaluations=data.get("evaluations"),
             verified=bool(data.get("verified", False)),
+            instance_digest=data.get("instance_digest"),
         )
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -316,23 +321,72 @@ class Result:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Result:
-        p = Path(path)
+        """Read a solution file: its shape is validated (:class:`_SolutionFile`) before use, so a
+        damaged file is one :class:`EasdstError` naming the file and the field."""
+        from pydantic import ValidationError
+
+        from easdst.errors import from_validation_error
+        from easdst.files import read_json_object
+
+        file = str(path)
+        data = read_json_object(path, EasdstError, what="solution file")
         try:
-            data = json.loads(p.read_text())
-        except FileNotFoundError:
-            raise EasdstError("no such file", file=str(p)) from None
-        except json.JSONDecodeError as exc:
-            raise EasdstError(
-                f"not valid JSON ({exc.msg} at line {exc.lineno})", file=str(p)
+            _SolutionFile.model_validate(data)
+        except ValidationError as exc:
+            raise from_validation_error(
+                exc, file, EasdstError, default_fix="pass a file written by `easdst solve -o`"
             ) from None
         try:
             return cls.from_dict(data)
+        except EasdstError as exc:
+            raise EasdstError(exc.detail, file=file, field=exc.field, fix=exc.fix) from None
         except (KeyError, TypeError, ValueError) as exc:
             raise EasdstError(
                 f"not a solution file ({exc})",
-                file=str(p),
+                file=file,
                 fix="pass a file written by `easdst solve -o`",
             ) from None
+
+
+class _FileModel(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, strict=True)
+
+
+class _EventFile(_FileModel):
+    kind: Literal["travel", "wait", "charge", "task"]
+    start: int = Field(ge=0)
+    end: int = Field(ge=0)
+    energy_before: int
+    energy_after: int
+    from_node: int | None = Field(default=None, ge=0)
+    to_node: int | None = Field(default=None, ge=0)
+    task: int | None = Field(default=None, ge=0)
+    charger: int | None = Field(default=None, ge=0)
+
+
+class _RobotFile(_FileModel):
+    robot: int = Field(ge=0)
+    events: list[_EventFile]
+
+
+class _VariantFile(_FileModel):
+    sequence: Literal["fixed", "free"] = "fixed"
+    charging: Literal["full", "partial"] = "full"
+    energy: Literal["aware", "unaware"] = "aware"
+
+
+class _SolutionFile(_FileModel):
+    """The shape of a solution file (SPEC section 6), checked before :meth:`Result.from_dict`."""
+
+    solver: str
+    status: Literal["optimal", "feasible", "infeasible", "time_limit", "no_solution", "error"]
+    variant: _VariantFile = Field(default_factory=_VariantFile)
+    objective: int | None = Field(default=None, ge=0)
+    bound: int | None = None
+    runtime_s: float = Field(default=0.0, ge=0)
+    instance: str | None = None
+    instance_digest: str | None = None
+    schedule: list[_RobotFile] | None = None
 
 
 def _json_default(obj: Any) -> Any:

@@ -86,6 +86,7 @@ def solve(
     if not result.runtime_s:
         result.runtime_s = time.perf_counter() - t0
     result.instance = result.instance or compiled.name
+    result.instance_digest = result.instance_digest or compiled.digest()
     if result.seed is None:
         result.seed = seed
     if check:

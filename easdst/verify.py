@@ -391,3 +391,62 @@ def check_result(result: Result, compiled: CompiledInstance, solver: str | None 
             f"has makespan {report.makespan}"
         )
     result.verified = True
+
+
+# --------------------------------------------------------------------------- a solution file
+def rules_applied(variant: Variant, compiled: CompiledInstance) -> list[str]:
+    """The rule ids :func:`verify` checks for ``variant`` on ``compiled`` (see :data:`RULES`)."""
+    skip = set()
+    if not variant.aware:
+        skip |= {"energy", "capacity"}
+    if variant.sequence != "fixed":
+        skip.add("sequence")
+    if not compiled.ordered_orders:
+        skip.add("order-sequence")
+    return [r for r in RULES if r not in skip]
+
+
+def claim_problems(result: Result, makespan: int) -> list[str]:
+    """What a result claims beyond its schedule and that cannot hold (SPEC section 6): the
+    objective is the schedule's makespan (Eq 14), a bound is at most the objective, and
+    ``optimal`` means bound = objective."""
+    out = []
+    obj, bound = result.objective, result.bound
+    if obj is not None and obj != makespan:
+        out.append(
+            f"[objective] the file says {obj} ds, the schedule's makespan is {makespan} ds (Eq 14)"
+        )
+    if bound is not None and bound > makespan:
+        out.append(
+            f"[bound] a lower bound of {bound} ds above the schedule's makespan {makespan} ds "
+            "is not a valid bound"
+        )
+    if result.status == "optimal" and bound != makespan:
+        out.append(
+            f"[bound] status optimal needs bound = objective, but the bound is {bound} and the "
+            f"makespan {makespan} ds"
+        )
+    return out
+
+
+def check_same_instance(result: Result, compiled: CompiledInstance, file: str) -> None:
+    """Refuse a solution made for another instance (by name, and by the compiled data's
+    digest when the file records one)."""
+    from easdst.errors import EasdstError
+
+    if result.instance is not None and result.instance != compiled.name:
+        raise EasdstError(
+            f"the solution is for instance {result.instance!r}, not {compiled.name!r}",
+            file=file,
+            field="instance",
+            fix="pass the instance the solution was made for",
+        )
+    digest = compiled.digest()
+    if result.instance_digest is not None and result.instance_digest != digest:
+        raise EasdstError(
+            f"the solution was made for other data (instance digest {result.instance_digest}, "
+            f"this instance compiles to {digest})",
+            file=file,
+            field="instance_digest",
+            fix="pass the instance the solution was made for, or solve it again",
+        )

@@ -15,6 +15,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from easdst.cli._values import SEED_MAX, choice, finite
 from easdst.errors import EasdstError
 
 _err = Console(stderr=True)
@@ -28,6 +29,8 @@ def _print(table: Table) -> None:
 
 
 _WARM_SOLVERS = ("greedy", "apso", "ga", "pso")
+#: More trials than this run for hours (a trial replays every event of the plan).
+MAX_TRIALS = 100_000
 
 
 def _variant(sequence: str, charging: str, energy: str) -> Any:
@@ -89,27 +92,44 @@ def solve_cmd(
         ..., "--solver", help="cpsat, milp[:backend], brute, greedy, apso, pso, ga"
     ),
     output: Path | None = typer.Option(None, "-o", "--output", help="Result JSON to write"),
-    sequence: str = typer.Option("fixed", "--sequence", help="fixed or free"),
-    charging: str = typer.Option("full", "--charging", help="full or partial"),
-    energy: str = typer.Option("aware", "--energy", help="aware (EA) or unaware (EU)"),
-    time_limit: float | None = typer.Option(None, "--time-limit", help="seconds"),
-    seed: int = typer.Option(0, "--seed", help="random seed"),
-    workers: int = typer.Option(1, "--workers", help="threads for exact solvers"),
-    population: int | None = typer.Option(
-        None, "--population", help="heuristics: population size S"
+    sequence: str = typer.Option(
+        "fixed", "--sequence", help="fixed or free", callback=choice("fixed", "free")
     ),
-    iterations: int | None = typer.Option(None, "--iterations", help="heuristics: iterations"),
+    charging: str = typer.Option(
+        "full", "--charging", help="full or partial", callback=choice("full", "partial")
+    ),
+    energy: str = typer.Option(
+        "aware",
+        "--energy",
+        help="aware (EA) or unaware (EU)",
+        callback=choice("aware", "unaware"),
+    ),
+    time_limit: float | None = typer.Option(
+        None, "--time-limit", help="seconds", callback=finite(low=0, open_low=True)
+    ),
+    seed: int = typer.Option(0, "--seed", help="random seed", min=0, max=SEED_MAX),
+    workers: int = typer.Option(1, "--workers", help="threads for exact solvers", min=1, max=256),
+    population: int | None = typer.Option(
+        None, "--population", help="heuristics: population size S", min=2
+    ),
+    iterations: int | None = typer.Option(
+        None, "--iterations", help="heuristics: iterations", min=1
+    ),
     warm_start: str | None = typer.Option(
         None, "--warm-start", help="greedy, apso, ga, pso, or a solution FILE"
     ),
 ) -> None:
     """Solve an instance, verify the schedule, print a summary and write the Result JSON."""
-    from easdst.compile import load_compiled
+    from easdst.compile import check_possible, load_compiled
+    from easdst.files import check_output_file
     from easdst.solvers import solve
 
+    if output is not None:
+        check_output_file(output)
     variant = _variant(sequence, charging, energy)
     with _err.status(f"loading {file} ..."):
         compiled = load_compiled(file)
+    check_possible(compiled, variant, file=str(file))  # SPEC 10: refuse before any solver runs
     hint = _warm_start(warm_start, compiled, variant, seed, time_limit)
     params: dict[str, Any] = {}
     if population is not None:
@@ -136,38 +156,76 @@ def solve_cmd(
         _out.print(f"wrote {output}")
 
 
-def _load_pair(file: Path, solution: Path) -> tuple[Any, Any]:
+def _load_pair(file: Path, solution: Path, *, fresh: bool = False) -> tuple[Any, Any]:
+    """The compiled instance and the solution, refused if made for another instance.
+
+    ``fresh`` compiles without the disk cache, so a tampered cache file cannot vouch for a
+    schedule (``easdst check``).
+    """
     from easdst.compile import load_compiled
     from easdst.result import Result
+    from easdst.verify import check_same_instance
 
-    return load_compiled(file), Result.load(solution)
+    compiled = load_compiled(file, use_cache=not fresh)
+    result = Result.load(solution)
+    check_same_instance(result, compiled, str(solution))
+    return compiled, result
+
+
+def _forced_variant(result: Any, sequence: str | None, charging: str | None, energy: str | None):
+    """The variant whose rules ``check`` applies: the file's, with each given flag forced."""
+    v = result.variant
+    return _variant(sequence or v.sequence, charging or v.charging, energy or v.energy)
 
 
 def check_cmd(
     file: Path = typer.Argument(..., help="instance file"),
     solution: Path = typer.Argument(..., help="Result JSON (from `easdst solve -o`)"),
+    sequence: str | None = typer.Option(
+        None,
+        "--sequence",
+        help="force the rules of fixed or free",
+        callback=choice("fixed", "free"),
+    ),
+    charging: str | None = typer.Option(
+        None, "--charging", help="force full or partial", callback=choice("full", "partial")
+    ),
+    energy: str | None = typer.Option(
+        None,
+        "--energy",
+        help="force aware (EA) or unaware (EU) rules",
+        callback=choice("aware", "unaware"),
+    ),
 ) -> None:
-    """Verify a solution against every rule of SPEC section 4: exit 0, or 1 listing each break."""
-    from easdst.verify import verify
+    """Verify a solution against every rule of SPEC section 4: exit 0, or 1 listing each break.
 
-    compiled, result = _load_pair(file, solution)
+    The rules are those of the variant the file names unless --sequence/--charging/--energy
+    force them (a file relabelled "unaware" escapes no energy rule with --energy aware); the
+    rules applied are printed first. The instance is compiled afresh (no disk cache).
+    """
+    from easdst.verify import claim_problems, rules_applied, verify
+
+    compiled, result = _load_pair(file, solution, fresh=True)
+    variant = _forced_variant(result, sequence, charging, energy)
+    forced = [
+        f for f, v in (("sequence", sequence), ("charging", charging), ("energy", energy)) if v
+    ]
+    source = f"forced: {', '.join(forced)}" if forced else "from the file"
+    typer.echo(
+        f"rules of {variant.label()} ({source}): {', '.join(rules_applied(variant, compiled))}"
+    )
     if result.schedule is None:
         typer.echo(f"{solution}: no schedule (status {result.status}): nothing to check")
         raise SystemExit(1)  # not typer.Exit: easdst.cli.main runs click with standalone_mode=False
-    report = verify(result.schedule, compiled, result.variant)
-    errors = list(report.errors)
-    if result.objective is not None and result.objective != report.makespan:
-        errors.append(
-            f"[objective] the file says {result.objective} ds, the schedule's makespan is "
-            f"{report.makespan} ds (Eq 14)"
-        )
+    report = verify(result.schedule, compiled, variant)
+    errors = list(report.errors) + claim_problems(result, report.makespan)
     if errors:
-        typer.echo(f"{solution}: {len(errors)} broken rule(s) ({result.variant.label()}):")
+        typer.echo(f"{solution}: {len(errors)} broken rule(s) ({variant.label()}):")
         for line in errors:
             typer.echo(f"  {line}")
         raise SystemExit(1)  # not typer.Exit: easdst.cli.main runs click with standalone_mode=False
     typer.echo(
-        f"{solution}: ok ({result.variant.label()}, makespan {report.makespan} ds = "
+        f"{solution}: ok ({variant.label()}, makespan {report.makespan} ds = "
         f"{report.makespan / 10:.1f} s)"
     )
 
@@ -181,8 +239,10 @@ def gantt_cmd(
     import os
     import tempfile
 
+    from easdst.files import check_output_file
     from easdst.plots.gantt import plot_gantt
 
+    check_output_file(output, image=True)
     compiled, result = _load_pair(file, solution)
     if result.schedule is None:
         raise EasdstError("no schedule to draw", file=str(solution), field="schedule")
@@ -204,16 +264,33 @@ def gantt_cmd(
 def simulate_cmd(
     file: Path = typer.Argument(..., help="instance file"),
     solution: Path = typer.Argument(..., help="Result JSON"),
-    trials: int = typer.Option(100, "--trials", help="Monte Carlo trials K"),
+    trials: int = typer.Option(100, "--trials", help="Monte Carlo trials K", min=1, max=MAX_TRIALS),
     noise: str = typer.Option(
-        "paper", "--noise", help="paper (Normal static power, 5.7 % actuation, congestion) or none"
+        "paper",
+        "--noise",
+        help="paper (Normal static power, 5.7 % actuation, congestion) or none",
+        callback=choice("paper", "none"),
     ),
-    seed: int = typer.Option(0, "--seed", help="random seed"),
+    seed: int = typer.Option(0, "--seed", help="random seed", min=0, max=SEED_MAX),
 ) -> None:
-    """Execute a plan K times; success rate, deadline misses, depletions, Table 1 errors."""
+    """Execute a plan K times; success rate, deadline misses, depletions, Table 1 errors.
+
+    The schedule is verified first (for the variant the file names): a plan that breaks a rule
+    of SPEC section 4 is refused, not simulated.
+    """
     from easdst.simulate import Noise, simulate
+    from easdst.verify import verify
 
     compiled, result = _load_pair(file, solution)
+    if result.schedule is not None:
+        check = verify(result.schedule, compiled, result.variant)
+        if not check.ok:
+            raise EasdstError(
+                f"the schedule breaks {len(check.errors)} rule(s), first {check.errors[0]}",
+                file=str(solution),
+                field="schedule",
+                fix=f"see `easdst check {file} {solution}`",
+            )
     model = Noise.named(noise)
     with _err.status(f"simulating {trials} trial(s) ..."):
         report = simulate(compiled, result, trials=trials, noise=model, seed=seed)

@@ -147,16 +147,10 @@ def instance_to_dict(inst: SwarmInstance) -> dict[str, Any]:
 
 def load_instance(path: str | Path) -> SwarmInstance:
     """Read and validate an instance file."""
-    p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InstanceError("file not found", file=str(p), fix="check the path") from None
-    except json.JSONDecodeError as exc:
-        raise InstanceError(
-            f"not valid JSON (line {exc.lineno}: {exc.msg})", file=str(p), fix="fix the JSON"
-        ) from None
-    return instance_from_dict(data, file=str(p))
+    from easdst.files import read_json_object  # directories, non-UTF-8, loops, wrong shapes
+
+    data = read_json_object(path, InstanceError, what="swarm instance file")
+    return instance_from_dict(data, file=str(path))
 
 
 def save_instance(inst: SwarmInstance, path: str | Path) -> None:

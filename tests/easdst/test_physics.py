@@ -121,7 +121,7 @@ def test_compile_is_deterministic_and_cached(tmp_path, monkeypatch):
     comp._MEMORY.clear()
     comp._GEOMETRY.clear()
     first = comp.compile_instance(inst)
-    assert len(list(tmp_path.glob("*.json"))) == 1
+    assert len(list(tmp_path.glob("compiled/*.json"))) == 1
     assert comp.compile_instance(inst) is first  # memory cache
     comp._MEMORY.clear()
     again = comp.compile_instance(inst)  # disk cache
