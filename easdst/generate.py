@@ -90,6 +90,96 @@ class GeneratorError(EasdstError):
     """A generator request that makes no sense (unknown preset or knob, bad sizes)."""
 
 
+#: Allowed range of each numeric knob: (low, high, low is exclusive). Checked before any use,
+#: so a zero capacity or a NaN scale is one error naming the knob, never a ZeroDivisionError.
+KNOB_RANGES: dict[str, tuple[float, float, bool]] = {
+    "chargers": (1, len(CHARGER_SLOTS), False),
+    "capacity": (1, 1000, False),
+    "deadline_slack": (0, 1e3, True),
+    "deadline_scale": (0, 1e3, True),
+    "payload_min": (0, 1e4, False),
+    "payload_max": (0, 1e4, False),
+    "harvest_scale": (0, 1e9, False),
+    "battery_wh": (0, 1e5, True),
+    "full_charge_s": (0, 1e7, True),
+    "charge_min": (0, 1, False),
+    "charge_max": (0, 1, False),
+}
+_INT_KNOBS = ("chargers", "capacity")
+#: Upper bounds of the sizes (the compiled legs are a nodes x nodes matrix; see
+#: :func:`easdst.compile.check_size`, which refuses what would not fit in memory).
+SIZE_MAX = {"robots": 10_000, "tasks": 100_000, "orders": 100_000}
+
+
+def check_request(
+    preset: str,
+    robots: int | None = None,
+    tasks: int | None = None,
+    orders: int | None = None,
+    seed: int = 0,
+    knobs: dict[str, Any] | None = None,
+) -> None:
+    """Refuse a generator request that makes no sense, naming the knob: an unknown preset or
+    knob, a size below 1, a knob out of :data:`KNOB_RANGES`, or an instance too large to
+    compile on this machine."""
+    import math
+
+    knobs = dict(knobs or {})
+    if preset not in PRESETS:
+        raise GeneratorError(
+            f"unknown preset {preset!r}", field="preset", fix=f"use one of {', '.join(PRESETS)}"
+        )
+    unknown = set(knobs) - set(_KNOBS)
+    if unknown:
+        raise GeneratorError(
+            f"unknown knob(s) {sorted(unknown)}; known: {sorted(_KNOBS)}", field="knobs"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise GeneratorError(f"seed must be an integer in [0, 2^32), got {seed!r}", field="seed")
+    for key, value in (("robots", robots), ("tasks", tasks), ("orders", orders)):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise GeneratorError(f"{key} must be an integer >= 1, got {value!r}", field=key)
+        if value > SIZE_MAX[key]:
+            raise GeneratorError(f"{key} must be at most {SIZE_MAX[key]:,}", field=key)
+    for key, value in knobs.items():
+        if value is None or key not in KNOB_RANGES:
+            continue
+        low, high, open_low = KNOB_RANGES[key]
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if key in _INT_KNOBS and not (number and float(value).is_integer()):
+            raise GeneratorError(f"{key} must be an integer, got {value!r}", field=key)
+        if not number or not math.isfinite(value):
+            raise GeneratorError(f"{key} must be a finite number, got {value!r}", field=key)
+        if (value <= low if open_low else value < low) or value > high:
+            bracket = "(" if open_low else "["
+            raise GeneratorError(
+                f"{key} = {value} is outside {bracket}{low:g}, {high:g}]", field=key
+            )
+    full = {**_KNOBS, **{k: v for k, v in knobs.items() if v is not None}}
+    if full["payload_min"] > full["payload_max"]:
+        raise GeneratorError("need payload_min <= payload_max", field="payload_min")
+    if full["charge_min"] > full["charge_max"]:
+        raise GeneratorError("need charge_min <= charge_max", field="charge_min")
+    if full["name"] is not None:
+        from easdst.files import checked_text
+
+        checked_text(str(full["name"]), "name", GeneratorError)
+        if not str(full["name"]).strip() or any(c in str(full["name"]) for c in "/\\\0"):
+            raise GeneratorError(
+                f"name {full['name']!r} must be non-empty, without path separators", field="name"
+            )
+    from easdst.compile import check_size
+
+    n_robots = robots or (len(VALIDATION_CHARGES) if preset == "paper-validation" else 20)
+    n_tasks = tasks or 100
+    try:
+        check_size(n_robots, n_tasks, int(full["chargers"]), field="tasks")
+    except EasdstError as exc:
+        raise GeneratorError(exc.detail, field="tasks", fix=exc.fix) from None
+
+
 def start_slots(spec: MapSpec, count: int) -> list[Point]:
     """Parking slots along the bottom corridor, 0.9 m apart, in rows 0.4 m apart."""
     per_row = max(1, int((spec.width - 2 * 1.0) // 0.9) + 1)
@@ -299,14 +389,7 @@ def generate(
     **knobs: Any,
 ) -> Instance:
     """Generate an instance of ``preset`` (see the module docstring for presets and knobs)."""
-    unknown = set(knobs) - set(_KNOBS)
-    if unknown:
-        raise GeneratorError(
-            f"unknown knob(s) {sorted(unknown)}; known: {sorted(_KNOBS)}", field="knobs"
-        )
-    for key, value in (("robots", robots), ("tasks", tasks), ("orders", orders)):
-        if value is not None and value < 1:
-            raise GeneratorError(f"{key} must be >= 1", field=key)
+    check_request(preset, robots, tasks, orders, seed, knobs)
     full = {**_KNOBS, **{k: v for k, v in knobs.items() if v is not None}}
     if preset == "paper-validation":
         _refuse(preset, robots=robots, tasks=tasks, orders=orders)

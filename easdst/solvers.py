@@ -14,6 +14,7 @@ To add a solver, write a module with ``solve(compiled, options)`` and add a line
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import time
 from collections.abc import Callable
 from typing import Any
@@ -35,6 +36,118 @@ SOLVERS: dict[str, str] = {
     "pso": "heuristics.pso:solve",
     "ga": "heuristics.ga:solve",
 }
+
+
+#: Memory per (individual, task) of a population search: positions, velocities, personal
+#: bests, decoded schedules and penalties, as float64 (an upper estimate).
+_BYTES_PER_INDIVIDUAL_TASK = 8 * 8
+
+
+def _heuristic_params(module: str, defaults: str) -> Callable[[dict[str, Any], str | None], None]:
+    """The check of a population heuristic: its own :func:`heuristics.base.parse_params`."""
+
+    def check(params: dict[str, Any], backend: str | None) -> None:
+        from heuristics.base import parse_params
+
+        parse_params(dict(params), getattr(importlib.import_module(module), defaults))
+
+    return check
+
+
+def _safety_only(params: dict[str, Any], backend: str | None) -> None:
+    import math
+
+    for key, value in params.items():
+        if key != "safety_factor":
+            raise SolverError(
+                f"unknown parameter {key!r}", field=f"params.{key}", fix="use safety_factor"
+            )
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not ok or not math.isfinite(value) or value <= 0:
+            raise SolverError(
+                f"safety_factor must be a positive number, got {value!r}",
+                field="params.safety_factor",
+            )
+
+
+def _cpsat_params(params: dict[str, Any], backend: str | None) -> None:
+    from ortools.sat.python import cp_model
+
+    from formulation.cpsat import MODEL_PARAMS
+
+    fields = cp_model.CpSolver().parameters
+    for key in params:
+        if key not in MODEL_PARAMS and not hasattr(fields, key):
+            raise SolverError(
+                f"unknown CP-SAT parameter {key!r}",
+                field=f"params.{key}",
+                fix="use a field of CP-SAT's SatParameters, or " + ", ".join(MODEL_PARAMS),
+            )
+
+
+def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
+    """The back end must exist and be installed (its options are the back end's own)."""
+    from formulation.milp import BACKENDS
+
+    name = backend or "highs"
+    if name not in BACKENDS:
+        raise SolverError(
+            f"unknown MILP back end {name!r}",
+            field="--solver",
+            fix="use one of " + ", ".join(f"milp:{b}" for b in BACKENDS),
+        )
+    if name == "highs":
+        available = importlib.util.find_spec("highspy") is not None
+    else:
+        import pyomo.environ as pyo
+
+        try:
+            available = bool(pyo.SolverFactory(name).available(exception_flag=False))
+        except Exception:  # noqa: BLE001 - Pyomo plugins raise many kinds when a solver is absent
+            available = False
+    if not available:
+        raise SolverError(
+            f"MIP solver milp:{name} is not installed or not licensed on this machine",
+            field="--solver",
+            fix="install it, or use milp:highs",
+        )
+
+
+#: How each solver's ``params`` are checked before anything runs (issue 16): one place. A
+#: solver without an entry takes any params (it must then refuse unknown ones itself).
+PARAM_CHECKS: dict[str, Callable[[dict[str, Any], str | None], None]] = {
+    "apso": _heuristic_params("heuristics.apso", "APSO_DEFAULTS"),
+    "pso": _heuristic_params("heuristics.pso", "PSO_DEFAULTS"),
+    "ga": _heuristic_params("heuristics.ga", "GA_DEFAULTS"),
+    "greedy": _safety_only,
+    "brute": _safety_only,
+    "cpsat": _cpsat_params,
+    "milp": _milp_backend,
+}
+
+
+def check_solver(name: str, params: dict[str, Any] | None = None, n_tasks: int = 1) -> None:
+    """Refuse an unknown solver, an unavailable back end, an unknown or bad parameter, or a
+    population too large for this machine's memory, before anything runs."""
+    from easdst.files import check_memory
+
+    base, backend = split_name(name)
+    get_solver(name)
+    params = dict(params or {})
+    if backend is not None and base != "milp":
+        raise SolverError(f"{base} has no back ends ({name!r})", field="--solver", fix=base)
+    check = PARAM_CHECKS.get(base)
+    if check is not None:
+        check(params, backend)
+    population = params.get("population")
+    if isinstance(population, int) and not isinstance(population, bool):
+        check_memory(
+            float(population) * max(n_tasks, 1) * _BYTES_PER_INDIVIDUAL_TASK,
+            f"a population of {population:,} on {n_tasks} task(s)",
+            SolverError,
+            field="params.population (--population)",
+            fix="use a smaller population",
+        )
 
 
 def split_name(name: str) -> tuple[str, str | None]:
@@ -70,6 +183,7 @@ def solve(
     """Solve ``compiled`` with the named solver and verify the schedule it returns."""
     base, backend = split_name(solver)
     fn = get_solver(solver)
+    check_solver(solver, params, compiled.n_tasks)
     options = SolveOptions(
         variant=variant or Variant(),
         time_limit=time_limit,

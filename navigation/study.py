@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, field_validator
 
 from navigation.cases import table10_scenarios
 from navigation.runner import METHODS
@@ -43,11 +43,11 @@ class StudyBlock(_Block):
 
     scenarios: list[str] | Literal["all"] = Field(default_factory=lambda: ["base1"])
     methods: list[str] = Field(default_factory=lambda: ["qlearning", "exact"])
-    eh: list[bool] = Field(default_factory=lambda: [False, True])
+    eh: list[StrictBool] = Field(default_factory=lambda: [False, True])
     seed: StrictInt = Field(default=0, ge=0)
     workers: StrictInt = Field(default=1, ge=1)
     exact: Literal["dp", "cpsat"] = "dp"
-    cpsat_time_limit: float = Field(default=60.0, gt=0)
+    cpsat_time_limit: float = Field(default=60.0, gt=0, allow_inf_nan=False)
     episodes: StrictInt | None = Field(default=None, ge=1)
 
     @field_validator("scenarios")

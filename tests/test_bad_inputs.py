@@ -189,12 +189,14 @@ for _f in (*_UNREADABLE, _MISSING):
         lambda w, f=_f: ["swarm", "compare", str(w.path(f)), "-o", str(w.path("swo"))],
         _f,
     )
+    case(f"report-store-{_f}", lambda w, f=_f: ["report", str(w.path(f))], _f)
+    if _f == "empty.json":  # an empty study file is the default study: not a bad input
+        continue
     case(
         f"navigation-config-{_f}",
         lambda w, f=_f: ["navigate", "study", str(w.path(f)), "-o", str(w.path("nvo"))],
         _f,
     )
-    case(f"report-store-{_f}", lambda w, f=_f: ["report", str(w.path(f))], _f)
 
 
 # ----------------------------------------------------------------------------- instance numbers

@@ -29,7 +29,11 @@ Decisions:
 
 * **Everything is validated on load** (pydantic models :class:`BenchFile` and friends, through
   the study engine's :func:`easdst.bench.engine.validate_config`) and errors name the file, the
-  field and the fix; solver names are checked against the registry.
+  field and the fix: solver names, back ends (``milp:gurobi`` must be installed) and every
+  parameter through the registry's :func:`easdst.solvers.check_solver` (a misspelled param is
+  refused, not ignored), generator knobs and sizes through
+  :func:`easdst.generate.check_request`, empty grid lists, and a ``name`` with a path separator
+  (it becomes the folder ``results/<name>/``).
 * **Run keys** are ``instance|algorithm|setting|variant|run``. A run's seed is derived from its
   key and the config's ``seed`` only (:func:`run_seed`), never from the order in which runs are
   scheduled, so results do not depend on the backend or the number of workers.
@@ -45,6 +49,7 @@ import glob
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -253,6 +258,8 @@ def _seconds(value: Any) -> Any:
         return None
     if isinstance(value, bool):
         raise ValueError("must be a number of seconds, not a boolean")
+    if isinstance(value, int | float) and not math.isfinite(value):
+        raise ValueError('must be a finite number of seconds (or "none" for no limit)')
     return value
 
 
@@ -373,7 +380,8 @@ def parse_config(
 ) -> BenchConfig:
     """Validate a config given as a dict (the parsed TOML) and expand its grid."""
     raw = validate_config(data, BenchFile, file)
-    name = raw.name or (Path(file).stem if file else "bench")
+    name = raw.name if raw.name is not None else (Path(file).stem if file else "bench")
+    _plain_name(name, file)
     where = base or Path(".")
     instances = _instances(raw.instances, file, where)
     algorithms = _algorithms(raw.algorithms, file, raw.runs, raw.time_limit)
@@ -388,6 +396,49 @@ def parse_config(
         source=file,
         text=text,
     )
+
+
+def _plain_name(name: str, file: str | None) -> None:
+    """The config name becomes the folder ``results/<name>/``: no path separators, no ``..``."""
+    from easdst.errors import EasdstError
+    from easdst.files import check_name
+
+    try:
+        check_name(name, "name", ConfigError)
+    except EasdstError as exc:
+        raise ConfigError(exc.detail, file=file, field="name", fix=exc.fix) from None
+
+
+def _checked_solver(
+    solver: str, params: dict[str, Any], file: str | None, where: str, fix: str | None = None
+) -> None:
+    """Solver name, back end and params through the registry's checks (one place)."""
+    from easdst.errors import SolverError
+    from easdst.solvers import check_solver
+
+    _solver_name(solver, file, f"{where}.solver", fix)
+    try:
+        check_solver(solver, params)
+    except SolverError as exc:
+        field = str(exc.field or "")
+        inner = "solver" if field.startswith("--solver") else field
+        raise ConfigError(exc.detail, file=file, field=f"{where}.{inner}", fix=exc.fix) from None
+
+
+def _checked_knobs(block: PresetBlock, file: str | None, where: str, sizes: dict) -> None:
+    """A preset block's sizes and knobs through the generator's own checks, at load time."""
+    from easdst.generate import GeneratorError, check_request
+
+    try:
+        check_request(block.preset, knobs=block.knobs, **sizes)
+    except GeneratorError as exc:
+        field = str(exc.field or "")
+        inner = (
+            field
+            if field in ("preset", "robots", "tasks", "orders", "seed")
+            else (f"knobs.{field}" if field != "knobs" else "knobs")
+        )
+        raise ConfigError(exc.detail, file=file, field=f"{where}.{inner}", fix=exc.fix) from None
 
 
 def _instances(
@@ -432,6 +483,9 @@ def _preset_instances(block: PresetBlock, file: str | None, where: str) -> list[
             if value is not None:
                 _int(value, file, f"{where}.{key}", minimum=1)
         _int(seed, file, f"{where}.seeds", minimum=0)
+        _checked_knobs(
+            block, file, where, {"robots": robots, "tasks": tasks, "orders": orders, "seed": seed}
+        )
         parts = [label]
         parts += [f"n{robots}"] if robots is not None else []
         parts += [f"m{tasks}"] if tasks is not None else []
@@ -517,9 +571,18 @@ def _algorithms(
         alg_runs = block.runs if block.runs is not None else runs
         limit = block.time_limit if "time_limit" in block.model_fields_set else time_limit
         keys = sorted(block.grid)
+        for k in keys:
+            if _listify(block.grid[k]) == []:
+                raise ConfigError(
+                    "an empty list of values runs nothing",
+                    file=file,
+                    field=f"{where}.grid.{k}",
+                    fix="give at least one value, or drop the key",
+                )
         for combo in itertools.product(*(_listify(block.grid[k]) for k in keys)):
             setting = ",".join(f"{k}={v}" for k, v in zip(keys, combo, strict=True))
             merged = {**block.params, **dict(zip(keys, combo, strict=True))}
+            _checked_solver(solver, merged, file, where)
             out.append(AlgorithmSpec(name, solver, setting, merged, variants, alg_runs, limit))
     keys_seen = [a.key for a in out]
     dupes = sorted({k for k in keys_seen if keys_seen.count(k) > 1})
@@ -535,7 +598,9 @@ def _algorithms(
 
 def _reference(block: ReferenceBlock, file: str | None, base: Path) -> ReferencePolicy:
     if block.solver.lower() != "none":
-        _solver_name(block.solver, file, "reference.solver", fix='use "cpsat", "milp" or "none"')
+        _checked_solver(
+            block.solver, dict(block.params), file, "reference", fix='use "cpsat", "milp" or "none"'
+        )
     return ReferencePolicy(
         solver=block.solver,
         time_limit=block.time_limit,

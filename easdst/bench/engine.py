@@ -10,7 +10,12 @@ The benchmark (:mod:`easdst.bench.runner`), the swarm study and the navigation s
   config's text and digest in ``meta`` (a store refuses to be resumed by another config); every
   finished case is one row written in its own ``BEGIN IMMEDIATE`` transaction, so a SIGKILL at
   any moment loses no committed row and the primary key makes a duplicate impossible;
-  ``--resume`` skips the keys already stored and retries ``error`` rows.
+  ``--resume`` skips the keys already stored and retries ``error`` rows. A writer holds an
+  exclusive ``flock`` on the store file for its whole life, so a second ``easdst bench`` on the
+  same store is refused with one line (not an ``IntegrityError`` race); the WAL is checkpointed
+  after each phase and on close, so the store file alone is complete. Readers
+  (:meth:`RunStore.open`: reports) open it read-only and never change it; a file that is not
+  an easdst store (a text file, someone else's SQLite) is refused before SQLite touches it.
 * **Phases**: :func:`run_phase` submits every case not yet stored to an executor
   (:func:`easdst.bench.executor.make_executor`: in-process, a local Dask cluster or an existing
   one), writes each row as it finishes, advances one progress bar
@@ -25,6 +30,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import re
 import sqlite3
 import tomllib
 from collections.abc import Callable, Iterable
@@ -98,6 +105,52 @@ def model_digest(config: BaseModel) -> str:
 
 
 # ----------------------------------------------------------------------------- the store
+_SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+def _check_store_file(path: Path, *, must_exist: bool) -> None:
+    """Refuse a path that is no store before SQLite touches it: a directory, a missing file
+    (for reading), or a non-empty file without the SQLite header (a text file, a JSON file)."""
+    if path.is_dir():
+        raise StoreError("is a directory, not a results store", file=str(path))
+    if not path.exists():
+        if must_exist:
+            raise StoreError("no such results store", file=str(path), fix="check the path")
+        return
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(_SQLITE_HEADER))
+    except OSError as exc:
+        raise StoreError(f"cannot read the store ({exc.strerror or exc})", file=str(path)) from None
+    if head and head != _SQLITE_HEADER:
+        raise StoreError(
+            "not an SQLite file, so not a results store",
+            file=str(path),
+            fix="pass a store written by easdst, or -o a new path",
+        )
+    if not head and must_exist:
+        raise StoreError("an empty file, not a results store", file=str(path))
+
+
+def _take_lock(path: Path) -> int:
+    """An exclusive ``flock`` on the store file, held while this process writes: a second
+    writer is refused at once (one clear message) instead of racing the first. The kernel drops
+    the lock when the process dies, so a SIGKILL never leaves a stale lock."""
+    import fcntl
+
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise StoreError(
+            "the results store is in use by another easdst process (one writer at a time)",
+            file=str(path),
+            fix="wait for it to finish (then --resume), or -o another store",
+        ) from None
+    return fd
+
+
 def encode_value(value: Any) -> Any:
     """A SQLite value: dicts and lists as JSON, numpy scalars as Python numbers."""
     if isinstance(value, dict | list | tuple):
@@ -127,20 +180,79 @@ class RunStore:
     SCHEMA = ""
     JSON_COLUMNS: frozenset[str] = frozenset()
 
-    def __init__(self, path: str | Path, *, must_exist: bool = False) -> None:
+    def __init__(
+        self, path: str | Path, *, must_exist: bool = False, readonly: bool = False
+    ) -> None:
         self.path = Path(path)
-        if must_exist and not self.path.is_file():
-            raise StoreError("no such results store", file=str(self.path))
+        self.readonly = readonly
+        self._lock_fd: int | None = None
+        _check_store_file(self.path, must_exist=must_exist or readonly)
+        if readonly:
+            self.conn = self._connect_readonly()
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock_fd = _take_lock(self.path)
         try:
             self.conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            self._refuse_foreign()
             self.conn.execute("PRAGMA journal_mode=WAL")
             self.conn.execute("PRAGMA synchronous=FULL")
             self.conn.executescript(
                 "CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);" + self.SCHEMA
             )
         except sqlite3.DatabaseError as exc:
+            self._release()
             raise StoreError(f"not a results store ({exc})", file=str(self.path)) from None
+        except StoreError:
+            self._release()
+            raise
+
+    def _tables(self) -> set[str]:
+        rows = self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'").fetchall()
+        return {r[0] for r in rows}
+
+    def _refuse_foreign(self) -> None:
+        """An SQLite file with tables but no easdst ``meta`` is someone else's: never touch it."""
+        tables = self._tables()
+        if tables and "meta" not in tables:
+            self.conn.close()
+            raise StoreError(
+                "an SQLite file that is not an easdst results store",
+                file=str(self.path),
+                fix="pass a store written by easdst, or -o a new path",
+            )
+
+    def _connect_readonly(self) -> sqlite3.Connection:
+        """Open for reading only (``mode=ro``): a report never writes into its input."""
+        from urllib.parse import quote
+
+        uri = f"file:{quote(str(self.path.resolve()))}?mode=ro"
+        try:
+            conn = sqlite3.connect(uri, uri=True, timeout=30.0, isolation_level=None)
+            self.conn = conn
+            tables = self._tables()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"not a results store ({exc})", file=str(self.path)) from None
+        needed = {"meta", *re.findall(r"CREATE TABLE IF NOT EXISTS (\w+)", self.SCHEMA)}
+        if not needed <= tables:
+            conn.close()
+            raise StoreError(
+                f"not a {self.KIND} results store (no table {sorted(needed - tables)[0]})",
+                file=str(self.path),
+                fix="pass the file the study wrote",
+            )
+        return conn
+
+    def _release(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # after the connection: closing an fd drops POSIX locks
+            self._lock_fd = None
+
+    def checkpoint(self) -> None:
+        """Move every committed row from the ``-wal`` file into the store (after each phase),
+        so that a copy of the store file alone is complete."""
+        if not self.readonly:
+            self.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
 
     # --------------------------------------------------------------- opening
     @classmethod
@@ -178,8 +290,8 @@ class RunStore:
 
     @classmethod
     def open(cls, path: str | Path):  # noqa: ANN206
-        """An existing store, for reading (reports)."""
-        store = cls(path, must_exist=True)
+        """An existing store, for reading (reports): opened read-only, never changed."""
+        store = cls(path, readonly=True)
         if not store.meta().get("config_hash"):
             store.close()
             raise StoreError(
@@ -193,7 +305,14 @@ class RunStore:
         return self.count("runs") > 0
 
     def close(self) -> None:
-        self.conn.close()
+        try:
+            if not self.readonly:
+                self.checkpoint()
+        except sqlite3.Error:
+            pass
+        finally:
+            self.conn.close()
+            self._release()
 
     def __enter__(self):  # noqa: ANN204
         return self
@@ -343,6 +462,7 @@ def run_phase(
             on_row(row)
         if progress is not None:
             progress.advance(phase, failed=status == "error")
+    store.checkpoint()
     finished = {
         r["key"]: r["data"]
         for r in store.select("SELECT key, data FROM runs WHERE status != 'error'")

@@ -272,10 +272,14 @@ def write_report(
 ) -> tuple[Path, Report]:
     """Write report.md, report.html, tables and figures (not with ``figures_too=False``, which
     the tests use to compare tables fast); return the folder and the Report."""
+    from easdst.bench.engine import StoreError
+
     store_path = Path(store_path)
     out = Path(out_dir) if out_dir is not None else store_path.parent
+    rep = build_report(store_path)  # the input is known good before the folder is made
+    if out.exists() and not out.is_dir():
+        raise StoreError("the report folder is a file", file=str(out), field="-o")
     out.mkdir(parents=True, exist_ok=True)
-    rep = build_report(store_path)
     secs = _sections(rep, out, figures_too)
     md = _header(rep.meta)
     body_html = [f"<h1>Benchmark report: {html.escape(rep.meta.get('name', '?'))}</h1>"]

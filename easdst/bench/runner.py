@@ -276,7 +276,9 @@ def run_benchmark(
         with make_executor(workers=workers, scheduler=scheduler) as ex:
             shared = {k: ex.share(v) for k, v in compiled.items()}
             _run_references(ex, config, store, compiled, shared, refs_todo, summary, progress)
+            store.checkpoint()
             _run_runs(ex, config, store, shared, pending, summary, progress)
+            store.checkpoint()
     finally:
         summary.wall_s = perf_counter() - t0
         store.set_meta({"last_wall_s": f"{summary.wall_s:.1f}"})

@@ -14,6 +14,8 @@ from typing import Any
 
 import typer
 
+from easdst.errors import EasdstError
+
 
 def _command_line() -> str:
     args = [Path(sys.argv[0]).name if sys.argv else "easdst", *sys.argv[1:]]
@@ -38,6 +40,8 @@ def bench(
         None,
         "--workers",
         help="1: in-process; N: local Dask cluster of N processes (default: cores).",
+        min=1,
+        max=256,
     ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
@@ -83,6 +87,14 @@ def bench(
 
         _print_table(build_report(summary.store))
     typer.echo(f"next: easdst report {shlex.quote(str(summary.store))}")
+    if summary.errors or any(m.startswith("reference ") for m in summary.error_messages):
+        raise EasdstError(
+            f"{summary.errors} run(s) and "
+            f"{sum(m.startswith('reference ') for m in summary.error_messages)} reference(s) "
+            "failed (stored as error rows; the report counts them)",
+            file=str(summary.store),
+            fix="fix the cause and rerun with --resume (failed runs are retried)",
+        )
 
 
 def report(

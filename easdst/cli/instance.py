@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from easdst.cli._values import SEED_MAX
 from easdst.compiled import CompiledInstance
 from easdst.generate import PRESETS
 
@@ -16,7 +17,9 @@ def generate_cmd(
     robots: int | None = typer.Option(None, "--robots", help="robots N (paper-b, random)"),
     tasks: int | None = typer.Option(None, "--tasks", help="tasks M (paper-a, random)"),
     orders: int | None = typer.Option(None, "--orders", help="orders (random)"),
-    seed: int = typer.Option(0, "--seed", help="random seed (same seed, same file)"),
+    seed: int = typer.Option(
+        0, "--seed", help="random seed (same seed, same file)", min=0, max=SEED_MAX
+    ),
     chargers: int | None = typer.Option(None, "--chargers", help="number of chargers (random)"),
     capacity: int | None = typer.Option(None, "--capacity", help="robots per charger"),
     deadline_slack: float | None = typer.Option(
@@ -45,29 +48,35 @@ def generate_cmd(
 ) -> None:
     """Write an instance file (presets of SPEC section 8, or random)."""
     from easdst.compile import compile_instance
-    from easdst.generate import generate
+    from easdst.files import check_output_file
+    from easdst.generate import GeneratorError, generate
     from easdst.instance import save_instance
 
-    inst = generate(
-        preset,
-        robots=robots,
-        tasks=tasks,
-        orders=orders,
-        seed=seed,
-        chargers=chargers,
-        capacity=capacity,
-        deadline_slack=deadline_slack,
-        deadline_scale=deadline_scale,
-        payload_min=payload_min,
-        payload_max=payload_max,
-        harvest_scale=harvest_scale,
-        battery_wh=battery_wh,
-        full_charge_s=full_charge_s,
-        charge_min=charge_min,
-        charge_max=charge_max,
-        ordered_orders=False if unordered else None,
-        name=name,
-    )
+    check_output_file(output)
+    try:
+        inst = generate(
+            preset,
+            robots=robots,
+            tasks=tasks,
+            orders=orders,
+            seed=seed,
+            chargers=chargers,
+            capacity=capacity,
+            deadline_slack=deadline_slack,
+            deadline_scale=deadline_scale,
+            payload_min=payload_min,
+            payload_max=payload_max,
+            harvest_scale=harvest_scale,
+            battery_wh=battery_wh,
+            full_charge_s=full_charge_s,
+            charge_min=charge_min,
+            charge_max=charge_max,
+            ordered_orders=False if unordered else None,
+            name=name,
+        )
+    except GeneratorError as exc:  # name the command-line flag of the knob
+        flag = "--" + str(exc.field or "preset").replace("_", "-")
+        raise GeneratorError(exc.detail, field=flag, fix=exc.fix) from None
     compile_instance(inst, file=str(output))  # refuse to write an instance that cannot compile
     save_instance(inst, output)
     typer.echo(
@@ -161,8 +170,10 @@ def show_cmd(
 ) -> None:
     """Draw the map, shelves, stations, chargers, robots and tasks over the harvest heat map."""
     from easdst.compile import load_feasible_instance
+    from easdst.files import check_output_file
     from easdst.plots.map import plot_instance
 
+    check_output_file(output, image=True)
     inst = load_feasible_instance(file)
     plot_instance(inst, output)
     typer.echo(f"wrote {output}")

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import typer
 
+from easdst.cli._values import SEED_MAX, choice
+
 nav = typer.Typer(
     help="Energy-harvesting-aware grid navigation: Q-learning, PPO, exact optimum.",
     no_args_is_help=True,
@@ -38,13 +40,21 @@ def list_scenarios() -> None:
 @nav.command("run")
 def run(
     scenario: str = typer.Option("base1", help="Table 10 scenario name (see `navigate list`)."),
-    method: str = typer.Option("qlearning", help="qlearning, ppo or exact."),
+    method: str = typer.Option(
+        "qlearning", help="qlearning, ppo or exact.", callback=choice("qlearning", "ppo", "exact")
+    ),
     eh: bool = typer.Option(True, "--eh/--no-eh", help="Harvest in the reward."),
     both: bool = typer.Option(False, help="Run with and without EH (for the ratio columns)."),
-    seed: int = typer.Option(0, help="Training seed."),
-    episodes: int = typer.Option(0, help="Override the Q-learning episodes (0: the scenario's)."),
-    timesteps: int = typer.Option(0, help="Override the PPO timesteps (0: the scenario's)."),
-    exact: str = typer.Option("dp", help="Two-robot optimum: dp or cpsat."),
+    seed: int = typer.Option(0, help="Training seed.", min=0, max=SEED_MAX),
+    episodes: int = typer.Option(
+        0, help="Override the Q-learning episodes (0: the scenario's).", min=0, max=10_000_000
+    ),
+    timesteps: int = typer.Option(
+        0, help="Override the PPO timesteps (0: the scenario's).", min=0, max=100_000_000
+    ),
+    exact: str = typer.Option(
+        "dp", help="Two-robot optimum: dp or cpsat.", callback=choice("dp", "cpsat")
+    ),
     cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
     out: Path = typer.Option(Path("nav-out"), "-o", "--out", help="Output directory."),
 ) -> None:
@@ -83,7 +93,9 @@ def run(
 def study(
     config: Path = typer.Argument(..., help="Study TOML (see bench/navigation-*.toml)."),
     out: Path = typer.Option(Path("nav-study"), "-o", "--out", help="Output directory."),
-    workers: int = typer.Option(0, help="Dask workers (0: the config's; 1: in-process)."),
+    workers: int = typer.Option(
+        0, help="Dask workers (0: the config's; 1: in-process).", min=0, max=256
+    ),
     cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
     resume: bool = typer.Option(
         False, "--resume", help="continue the store in the output directory (same config)"
@@ -125,16 +137,25 @@ def show(
     store: Path = typer.Option(None, help="A runs.sqlite to take a path from."),
     method: str = typer.Option("qlearning", help="Method of the stored path."),
     eh: bool = typer.Option(True, "--eh/--no-eh", help="EH setting of the stored path."),
-    start: int = typer.Option(0, help="Index of the start position."),
+    start: int = typer.Option(0, help="Index of the start position.", min=0),
     out: Path = typer.Option(None, "-o", "--out", help="Write a PNG instead of text."),
 ) -> None:
     """Print the grid (and one stored path) as text, or draw it to a PNG."""
     from easdst.bench.studies import navigation_rows
+    from easdst.errors import EasdstError
+    from easdst.files import check_output_file
     from navigation.cases import get_scenario
     from navigation.render import render_png, render_text
     from navigation.scenario import ScenarioError
 
+    if out is not None:
+        check_output_file(out, image=True)
     sc = get_scenario(scenario)
+    if sc.starts and start >= len(sc.starts):
+        raise EasdstError(
+            f"scenario {scenario} has {len(sc.starts)} start positions (0..{len(sc.starts) - 1})",
+            field="--start",
+        )
     paths: list = [[s] for s in sc.starts[start]] if sc.starts else []
     if store is not None:
         match = [

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import typer
 
+from easdst.cli._values import SEED_MAX, choice, finite
+
 swarm_app = typer.Typer(
     help="Distributed per-device scheduling: generate, solve, compare (SPEC section 9).",
     no_args_is_help=True,
@@ -22,17 +24,28 @@ swarm_app = typer.Typer(
 @swarm_app.command("generate")
 def generate_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="instance JSON to write"),
-    devices: int = typer.Option(6, help="number of devices"),
-    slots: int = typer.Option(48, help="horizon in slots (one day)"),
-    subtasks: int = typer.Option(3, "--subtasks", help="subtasks per device"),
-    coupling: float = typer.Option(0.5, help="probability a neighbour pair is coupled"),
-    harvest: float = typer.Option(1.0, help="harvest scale"),
-    forecast_error: float = typer.Option(0.0, help="relative forecast error bound"),
-    profile: str = typer.Option("solar", help="solar or lighting"),
-    radius: float = typer.Option(0.6, help="neighbourhood radius (unit square)"),
-    seed: int = typer.Option(0, help="random seed"),
+    devices: int = typer.Option(6, help="number of devices", min=1, max=10_000),
+    slots: int = typer.Option(48, help="horizon in slots (one day)", min=4, max=100_000),
+    subtasks: int = typer.Option(3, "--subtasks", help="subtasks per device", min=1, max=1000),
+    coupling: float = typer.Option(
+        0.5, help="probability a neighbour pair is coupled", callback=finite(low=0, high=1)
+    ),
+    harvest: float = typer.Option(1.0, help="harvest scale", callback=finite(low=0, high=1e6)),
+    forecast_error: float = typer.Option(
+        0.0, help="relative forecast error bound", callback=finite(low=0, high=10)
+    ),
+    profile: str = typer.Option(
+        "solar", help="solar or lighting", callback=choice("solar", "lighting")
+    ),
+    radius: float = typer.Option(
+        0.6, help="neighbourhood radius (unit square)", callback=finite(low=0, high=2)
+    ),
+    seed: int = typer.Option(0, help="random seed", min=0, max=SEED_MAX),
 ) -> None:
     """Write a random instance."""
+    from easdst.files import check_output_file
+
+    check_output_file(output)
     from formulation.distributed.generator import generate
     from formulation.distributed.schema import save_instance
 
@@ -58,17 +71,27 @@ def schema_cmd() -> None:
 def solve_cmd(
     file: Path = typer.Argument(..., help="instance JSON"),
     method: str = typer.Option(
-        "centralised", help="centralised, full, periodic, event, sensing or none"
+        "centralised",
+        help="centralised, full, periodic, event, sensing or none",
+        callback=choice("centralised", "full", "periodic", "event", "sensing", "none"),
     ),
-    rule: str = typer.Option("mgm", help="update rule: mgm or dsa"),
-    solver: str = typer.Option("cpsat", help="centralised solver: cpsat or milp"),
-    time_limit: float = typer.Option(60.0, help="centralised time limit (s)"),
-    max_rounds: int = typer.Option(20, help="cap on rounds"),
-    period: int = typer.Option(3, help="exchange period P (periodic)"),
-    p: float = typer.Option(0.7, "--p", help="DSA move probability"),
-    noise: float = typer.Option(0.05, help="sensing noise (flip probability per slot)"),
-    delay: int = typer.Option(1, help="sensing delay (rounds)"),
-    seed: int = typer.Option(0, help="seed of DSA and sensing noise"),
+    rule: str = typer.Option("mgm", help="update rule: mgm or dsa", callback=choice("mgm", "dsa")),
+    solver: str = typer.Option(
+        "cpsat", help="centralised solver: cpsat or milp", callback=choice("cpsat", "milp")
+    ),
+    time_limit: float = typer.Option(
+        60.0, help="centralised time limit (s)", callback=finite(low=0, open_low=True)
+    ),
+    max_rounds: int = typer.Option(20, help="cap on rounds", min=1, max=1_000_000),
+    period: int = typer.Option(3, help="exchange period P (periodic)", min=1),
+    p: float = typer.Option(
+        0.7, "--p", help="DSA move probability", callback=finite(low=0, high=1)
+    ),
+    noise: float = typer.Option(
+        0.05, help="sensing noise (flip probability per slot)", callback=finite(low=0, high=1)
+    ),
+    delay: int = typer.Option(1, help="sensing delay (rounds)", min=0),
+    seed: int = typer.Option(0, help="seed of DSA and sensing noise", min=0, max=SEED_MAX),
     output: Path | None = typer.Option(None, "-o", "--output", help="result JSON to write"),
 ) -> None:
     """Solve one instance with one method and print the executed result."""
@@ -136,7 +159,7 @@ def solve_cmd(
 def compare_cmd(
     config: Path = typer.Argument(..., help="study config (bench/swarm-*.toml)"),
     output: Path = typer.Option(..., "-o", "--output", help="directory for the results"),
-    workers: int = typer.Option(1, help="Dask workers (1 = in process)"),
+    workers: int = typer.Option(1, help="Dask workers (1 = in process)", min=1, max=256),
     resume: bool = typer.Option(
         False, "--resume", help="continue the store in the output directory (same config)"
     ),

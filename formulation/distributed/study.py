@@ -28,7 +28,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import fields
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
@@ -58,7 +58,7 @@ class InstanceKnobs(_Block):
     """``[instances]``: generator knobs (:func:`formulation.distributed.generator.generate`)
     shared by every instance, and the generator seeds (one instance each)."""
 
-    seeds: list[StrictInt] = Field(min_length=1)
+    seeds: list[Annotated[StrictInt, Field(ge=0)]] = Field(min_length=1)
     devices: int | None = None
     slots: int | None = None
     subtasks_per_device: int | None = None
@@ -78,7 +78,7 @@ class CentralisedBlock(_Block):
     """``[centralised]``: the reference solver and its time limit (s)."""
 
     solver: Literal["cpsat", "milp"] = "cpsat"
-    time_limit: float = Field(default=60.0, gt=0)
+    time_limit: float = Field(default=60.0, gt=0, allow_inf_nan=False)
 
 
 class SweepBlock(_Block):
