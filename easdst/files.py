@@ -160,3 +160,34 @@ def check_output_file(
     if p.parent.exists() and not p.parent.is_dir():
         raise EasdstError("its folder is a file", file=str(p), field=flag)
     return p
+
+
+# ----------------------------------------------------------------------------- digests
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """The SHA-256 of a file's bytes."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _digest_path(path: str | os.PathLike[str]) -> Path:
+    return Path(str(path) + ".sha256")
+
+
+def record_digest(path: str | os.PathLike[str]) -> None:
+    """Write ``PATH.sha256`` beside a file this process just saved (see :func:`digest_matches`)."""
+    _digest_path(path).write_text(file_sha256(path) + "\n", encoding="ascii")
+
+
+def digest_matches(path: str | os.PathLike[str]) -> bool:
+    """True only if ``path`` has the digest recorded when easdst saved it: a file that must not
+    be trusted otherwise (a pickle, e.g. a Stable-Baselines3 zip) is loaded only then."""
+    try:
+        recorded = _digest_path(path).read_text(encoding="ascii").strip()
+        return recorded == file_sha256(path)
+    except (OSError, UnicodeDecodeError):
+        return False

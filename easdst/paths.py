@@ -6,8 +6,8 @@
   Q-tables and PPO models, each with the digest recorded at save time), ``numba/`` (numba's
   compiled functions: ``NUMBA_CACHE_DIR`` is pointed there when ``easdst`` is imported, unless
   already set, so no ``__pycache__`` index lands in the checkout).
-* **Scratch** (:func:`scratch_dir`): a fresh folder under the system temp dir per use (the
-  local Dask cluster's worker space), removed when the ``with`` block ends.
+* **Scratch**: the local Dask cluster's worker space is a fresh ``easdst-dask-*`` folder under
+  the system temp dir, removed when the cluster closes (:mod:`easdst.bench.executor`).
 * **Outputs** go where the user says; commands that have a default write it under the working
   directory and print where (``easdst bench``: ``results/<name>/``; ``navigate run``:
   ``nav-out/``; ``navigate study``: ``nav-study/``).
@@ -15,11 +15,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 
 
@@ -40,13 +36,3 @@ def cache_dir(part: str) -> Path:
 def point_numba_cache() -> None:
     """Send numba's on-disk cache to ``cache_dir("numba")`` unless the user chose a place."""
     os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir("numba")))
-
-
-@contextlib.contextmanager
-def scratch_dir(prefix: str = "easdst-") -> Iterator[Path]:
-    """A temporary folder, removed with everything in it when the block ends."""
-    path = Path(tempfile.mkdtemp(prefix=prefix))
-    try:
-        yield path
-    finally:
-        shutil.rmtree(path, ignore_errors=True)

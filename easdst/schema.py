@@ -27,7 +27,7 @@ Modelling decisions:
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
@@ -49,7 +49,7 @@ LIMITS = {
     "id": 2**31 - 1,
     "grid_cells": 4_000_000,
 }
-_ID = {"ge": 0, "le": LIMITS["id"]}
+Id = Annotated[int, Field(ge=0, le=LIMITS["id"])]
 
 
 class _Model(BaseModel):
@@ -89,7 +89,7 @@ class Rect(_Model):
 class Station(_Model):
     """A sorting station: a solid footprint and the point where robots drop their load."""
 
-    id: int = Field(**_ID)
+    id: Id
     footprint: Rect
     drop: Point = Field(description="where a robot stands to drop (must be free floor)")
 
@@ -223,7 +223,7 @@ class Lighting(_Model):
 class Robot(_Model):
     """One robot of the fleet."""
 
-    id: int = Field(**_ID)
+    id: Id
     start: Point
     battery_wh: float = Field(
         default=K.BATTERY_WH, gt=0, le=LIMITS["energy_wh"], description="E_max (Wh)"
@@ -234,8 +234,8 @@ class Robot(_Model):
 class Task(_Model):
     """A pick-and-drop task: carry ``payload_kg`` from ``pick`` to ``drop``."""
 
-    id: int = Field(**_ID)
-    order: int = Field(**_ID, description="id of the order the task belongs to")
+    id: Id
+    order: Id = Field(description="id of the order the task belongs to")
     pick: Point
     drop: Point
     payload_kg: float = Field(default=0.0, ge=0, le=LIMITS["mass_kg"])
@@ -244,7 +244,7 @@ class Task(_Model):
 class Order(_Model):
     """An order: a group of tasks with one deadline (Eq 15)."""
 
-    id: int = Field(**_ID)
+    id: Id
     deadline_s: float = Field(
         gt=0, le=LIMITS["time_s"], description="all tasks of the order end by then (s)"
     )
@@ -253,7 +253,7 @@ class Order(_Model):
 class Charger(_Model):
     """A charging station."""
 
-    id: int = Field(**_ID)
+    id: Id
     position: Point
     capacity: int = Field(default=K.CHARGER_CAPACITY, ge=1, le=1000, description="robots at once")
     power_w: float = Field(

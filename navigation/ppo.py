@@ -2,7 +2,9 @@
 
 As in the study: ``PPO("MultiInputPolicy", env)`` with the library's default hyper-parameters (except a shorter rollout when the budget is below 2048 steps),
 one environment (SB3 wraps it in a ``DummyVecEnv``), the model saved once trained and reloaded
-when it exists. Decisions: the seed is fixed (``seed=``) and torch runs on one thread; episodes
+when it exists and its SHA-256 matches the digest recorded beside it at save time
+(``MODEL.zip.sha256``): an SB3 zip holds pickles, so a file easdst did not write is never
+loaded (it is retrained over). Decisions: the seed is fixed (``seed=``) and torch runs on one thread; episodes
 are truncated at the scenario's ``max_steps`` (the study never truncated). In evaluation the
 policy's per-robot action probabilities (deterministic mode: the most likely action first)
 give the ranking that the next-best-on-collision rule of :mod:`navigation.evaluate` needs.
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from easdst.files import digest_matches, record_digest
 from navigation.scenario import Scenario, ScenarioError
 from navigation.world import GridWorld
 
@@ -48,7 +51,9 @@ def train_ppo(
 
     torch.set_num_threads(1)
     env = NavigationEnv(scenario, use_eh)
-    if path is not None and Path(path).exists():
+    if path is not None and Path(path).exists() and digest_matches(path):
+        # an SB3 zip holds pickles: load only a file whose digest we recorded when saving it;
+        # any other file at that path is retrained over
         return sb3.PPO.load(str(path), env=env, device="cpu")
     timesteps = timesteps or scenario.train.ppo_timesteps
     # SB3's default rollout is 2048 steps; a smaller budget (tests) gets a rollout of its size
@@ -58,6 +63,7 @@ def train_ppo(
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         model.save(str(path))
+        record_digest(path)
     return model
 
 

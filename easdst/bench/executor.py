@@ -55,6 +55,7 @@ class DaskExecutor:
         self.scheduler = scheduler
         self.cluster: Any = None
         self.client: Any = None
+        self.scratch: str | None = None
 
     def __enter__(self) -> DaskExecutor:
         import logging
@@ -65,7 +66,13 @@ class DaskExecutor:
         if self.scheduler:
             self.client = Client(self.scheduler)
         else:
+            import tempfile
+
+            # the workers' scratch (spill files, lock files) in a folder of our own, removed on
+            # exit, instead of dask-scratch-space/ left behind in the temp dir
+            self.scratch = tempfile.mkdtemp(prefix="easdst-dask-")
             self.cluster = LocalCluster(
+                local_directory=self.scratch,
                 n_workers=self.workers,
                 threads_per_worker=1,
                 processes=True,
@@ -81,6 +88,11 @@ class DaskExecutor:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+        if self.scratch is not None:
+            import shutil
+
+            shutil.rmtree(self.scratch, ignore_errors=True)
+            self.scratch = None
 
     def share(self, obj: Any) -> Any:
         return self.client.scatter(obj, broadcast=False, hash=False)
