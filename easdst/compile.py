@@ -32,7 +32,7 @@ ignored and rewritten, never trusted. ``easdst check`` bypasses the disk cache a
 (``use_cache=False``).
 
 Refusals before any work (issue 16): an instance whose compiled arrays would not fit in memory
-(:func:`check_size`, from the counts alone, before validation), and, before a solver runs,
+(:func:`easdst.instance.check_size`, from the counts alone, before validation), and, before a solver runs,
 an instance no schedule can satisfy (:func:`check_possible`: an order deadline below a lower
 bound on its completion, or no robot able to reach a charger or do a task from its initial
 charge).
@@ -55,7 +55,12 @@ from easdst.compiled import CompiledInstance
 from easdst.energy import handling_cost, leg_cost
 from easdst.errors import InfeasibleInstanceError, InstanceError
 from easdst.harvest import mean_profile_factor, path_harvest_j, paths_harvest_j, point_harvest_j
-from easdst.instance import InfeasibleTaskError, check_instance, dump_instance, load_instance
+from easdst.instance import (
+    InfeasibleTaskError,
+    check_instance,
+    dump_instance,
+    load_instance,
+)
 from easdst.schema import Instance
 from easdst.warehouse import PathPlanner
 
@@ -129,35 +134,6 @@ def _disk_put(key: str, compiled: CompiledInstance) -> None:
         os.replace(tmp, d / f"{key}.json")
     except OSError:
         pass
-
-
-# --------------------------------------------------------------------- sizes
-#: Bytes per (node, node) pair while compiling: three int64 leg matrices, their float
-#: sources, the net-energy matrix, and the shortest paths between positions (Python objects).
-_BYTES_PER_PAIR = 8 * 8 + 400
-
-
-def compiled_bytes(n_robots: int, n_tasks: int, n_chargers: int) -> int:
-    """Estimated peak memory of compiling an instance of these sizes (nodes = robots + 2 tasks
-    + chargers; every matrix is nodes x nodes)."""
-    nodes = n_robots + 2 * n_tasks + n_chargers
-    return nodes * nodes * _BYTES_PER_PAIR
-
-
-def check_size(
-    n_robots: int, n_tasks: int, n_chargers: int, *, file: str | None = None, field: str = "tasks"
-) -> None:
-    """Refuse an instance whose compilation cannot fit in this machine's memory."""
-    from easdst.files import check_memory
-
-    check_memory(
-        compiled_bytes(n_robots, n_tasks, n_chargers),
-        f"compiling {n_robots} robots, {n_tasks} tasks and {n_chargers} chargers",
-        InstanceError,
-        file=file,
-        field=field,
-        fix="use fewer tasks (the legs are a nodes x nodes matrix)",
-    )
 
 
 # --------------------------------------------------------------------- impossible instances

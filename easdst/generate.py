@@ -107,7 +107,7 @@ KNOB_RANGES: dict[str, tuple[float, float, bool]] = {
 }
 _INT_KNOBS = ("chargers", "capacity")
 #: Upper bounds of the sizes (the compiled legs are a nodes x nodes matrix; see
-#: :func:`easdst.compile.check_size`, which refuses what would not fit in memory).
+#: :func:`easdst.instance.check_size`, which refuses what would not fit in memory).
 SIZE_MAX = {"robots": 10_000, "tasks": 100_000, "orders": 100_000}
 
 
@@ -170,7 +170,7 @@ def check_request(
             raise GeneratorError(
                 f"name {full['name']!r} must be non-empty, without path separators", field="name"
             )
-    from easdst.compile import check_size
+    from easdst.instance import check_size
 
     n_robots = robots or (len(VALIDATION_CHARGES) if preset == "paper-validation" else 20)
     n_tasks = tasks or 100

@@ -145,10 +145,38 @@ def check_instance(inst: Instance, file: str | None = None) -> None:
     raise InstanceError(message, file=file, field=path, fix=fix)
 
 
+# --------------------------------------------------------------------- sizes
+#: Bytes per (node, node) pair while compiling: three int64 leg matrices, their float
+#: sources, the net-energy matrix, and the shortest paths between positions (Python objects).
+_BYTES_PER_PAIR = 8 * 8 + 400
+
+
+def compiled_bytes(n_robots: int, n_tasks: int, n_chargers: int) -> int:
+    """Estimated peak memory of compiling an instance of these sizes (nodes = robots + 2 tasks
+    + chargers; every matrix is nodes x nodes)."""
+    nodes = n_robots + 2 * n_tasks + n_chargers
+    return nodes * nodes * _BYTES_PER_PAIR
+
+
+def check_size(
+    n_robots: int, n_tasks: int, n_chargers: int, *, file: str | None = None, field: str = "tasks"
+) -> None:
+    """Refuse an instance whose compilation cannot fit in this machine's memory."""
+    from easdst.files import check_memory
+
+    check_memory(
+        compiled_bytes(n_robots, n_tasks, n_chargers),
+        f"compiling {n_robots} robots, {n_tasks} tasks and {n_chargers} chargers",
+        InstanceError,
+        file=file,
+        field=field,
+        fix="use fewer tasks (the legs are a nodes x nodes matrix)",
+    )
+
+
 # --------------------------------------------------------------------- load / save
 def _check_counts(data: dict, file: str | None) -> None:
     """Refuse, before validating 500k entries, an instance too large to compile here."""
-    from easdst.compile import check_size
 
     def count(key: str) -> int:
         value = data.get(key)
