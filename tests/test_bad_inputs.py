@@ -385,6 +385,18 @@ case(
     "breaks",
 )
 case(
+    "warm-start-other-instance",
+    lambda w: [
+        "solve",
+        str(ROOT / "instances" / "small" / "r2-t4-s1.json"),
+        "--solver",
+        "greedy",
+        "--warm-start",
+        str(w.solution),
+    ],
+    "instance",
+)
+case(
     "simulate-other-instance",
     lambda w: [
         "simulate",

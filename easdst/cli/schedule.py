@@ -59,7 +59,11 @@ def _warm_start(
             field="--warm-start",
             fix="use greedy, apso, ga, pso or a solution file from `easdst solve -o`",
         )
-    return Result.load(path)
+    from easdst.verify import check_same_instance
+
+    hint = Result.load(path)
+    check_same_instance(hint, compiled, str(path))
+    return hint
 
 
 def _seconds(value: int | None) -> str:
