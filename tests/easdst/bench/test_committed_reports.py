@@ -10,7 +10,10 @@ import pytest
 from easdst.bench.report import write_report
 from tests import paths
 
-STORES = sorted(paths.ROOT.glob("results/*/results.sqlite"))
+# committed stores are the ones with committed tables (results/demo/ is a local, ignored run)
+STORES = sorted(
+    p for p in paths.ROOT.glob("results/*/results.sqlite") if (p.parent / "tables").is_dir()
+)
 
 
 @pytest.mark.slow
