@@ -51,6 +51,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "stall": 15,
     "safety_factor": 1.0,
     "seed_greedy": False,
+    "wait_repair": False,
 }
 
 
@@ -71,6 +72,8 @@ class HeuristicParams:
         Multiplies ``reserve[o]`` in the decoder's charge test (source code: 1.15).
     seed_greedy
         Put the greedy assignment into the initial population.
+    wait_repair
+        Decode with the wait repair (SPEC section 5; off in paper mode).
     extra
         The heuristic's own settings (e.g. PSO's ``form``), defaults filled in.
     """
@@ -80,6 +83,7 @@ class HeuristicParams:
     stall: int = 15
     safety_factor: float = 1.0
     seed_greedy: bool = False
+    wait_repair: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -119,18 +123,22 @@ def parse_params(params: dict[str, Any], extra_defaults: dict[str, Any]) -> Heur
         )
     merged = {**known, **{k: v for k, v in params.items() if v is not None}}
     for key, default in known.items():
-        merged[key] = _coerce(key, merged[key], default)
+        merged[key] = coerce_param(key, merged[key], default)
     return HeuristicParams(
         population=merged["population"],
         iterations=merged["iterations"],
         stall=merged["stall"],
         safety_factor=merged["safety_factor"],
         seed_greedy=merged["seed_greedy"],
+        wait_repair=merged["wait_repair"],
         extra={k: merged[k] for k in extra_defaults},
     )
 
 
-def _coerce(key: str, value: Any, default: Any) -> Any:
+def coerce_param(key: str, value: Any, default: Any) -> Any:
+    """``value`` as the type of ``default`` (strings from ``--param`` included); None: default."""
+    if value is None:
+        return default
     try:
         if isinstance(default, bool):
             if isinstance(value, str):
@@ -189,8 +197,10 @@ class Context:
         *,
         energy_aware: bool,
         free: bool,
+        partial: bool = False,
     ) -> None:
         self.compiled = compiled
+        self.partial = partial
         self.params = params
         self.rng = rng
         self.energy_aware = energy_aware
@@ -219,6 +229,7 @@ class Context:
             priority if self.free else None,
             energy_aware=self.energy_aware,
             safety_factor=self.params.safety_factor,
+            **self.rules(),
         )
         penalty = np.asarray(ev.penalty, dtype=np.float64)
         self.evaluations += len(penalty)
@@ -232,6 +243,10 @@ class Context:
                 priority=None if priority is None or not self.free else priority[k].copy(),
             )
         return penalty
+
+    def rules(self) -> dict[str, bool]:
+        """The decoder options of this run (SPEC section 5): wait repair, partial charging."""
+        return {"wait_repair": self.params.wait_repair, "partial": self.partial}
 
     def record(self, population_penalty: np.ndarray) -> None:
         """Close an iteration: log the best so far and the population mean."""
@@ -298,7 +313,12 @@ def run(
     variant: Variant = options.variant
     rng = np.random.default_rng(np.random.SeedSequence(options.seed))
     ctx = Context(
-        compiled, params, rng, energy_aware=variant.aware, free=variant.sequence == "free"
+        compiled,
+        params,
+        rng,
+        energy_aware=variant.aware,
+        free=variant.sequence == "free",
+        partial=variant.charging == "partial",
     )
     ctx.seeds = _warm_seeds(compiled, options, params, ctx)
     search = make_search(ctx)
@@ -328,7 +348,11 @@ def _warm_seeds(
     if params.seed_greedy and m:
         from easdst.decoder.greedy import greedy_assignment
 
-        greedy = np.asarray(greedy_assignment(compiled, energy_aware=ctx.energy_aware))
+        greedy = np.asarray(
+            greedy_assignment(
+                compiled, energy_aware=ctx.energy_aware, wait_repair=params.wait_repair
+            )
+        )
         seeds.append((greedy.astype(np.int64), order_keys))
     warm = getattr(options, "warm_start", None)
     if warm is not None and warm.schedule is not None and m:
@@ -348,6 +372,7 @@ def build_result(
 ) -> Result:
     """Decode the incumbent with the reference decoder and wrap it (SPEC section 6)."""
     from easdst.decoder import execute_eu, reference, to_result
+    from easdst.decoder.results import NO_SOLUTION
 
     variant: Variant = options.variant
     stats: dict[str, Any] = {
@@ -362,6 +387,9 @@ def build_result(
         "stop_reason": reason,
         "population": ctx.params.population,
         "safety_factor": ctx.params.safety_factor,
+        "wait_repair": ctx.params.wait_repair,
+        "seed_greedy": ctx.params.seed_greedy,
+        "stall": ctx.params.stall,
         **{k: v for k, v in ctx.params.extra.items()},
     }
     best = ctx.best
@@ -371,7 +399,7 @@ def build_result(
         return Result(
             solver=solver,
             variant=variant,
-            status="infeasible",
+            status=NO_SOLUTION,
             runtime_s=time.perf_counter() - t0,
             seed=options.seed,
             stats=stats,
@@ -385,6 +413,7 @@ def build_result(
         best.priority,
         energy_aware=ctx.energy_aware,
         safety_factor=ctx.params.safety_factor,
+        **ctx.rules(),
     )
     if not decoded.feasible or int(decoded.makespan) != best.makespan:
         from easdst.errors import ScheduleBug

@@ -3,12 +3,16 @@
 Registry name ``brute``. All particles go through the batch decoder
 (:func:`easdst.decoder.batch.evaluate`) in chunks of :data:`CHUNK`; the best penalty wins
 (ties: the lexicographically smallest particle, robot of task 0 most significant). The result is
-the **decoder-space optimum**: the best schedule the particle encoding with fixed sequence and
-full charging can reach. It separates a heuristic's search error from the decoder's own
+the **decoder-space optimum**: the best schedule the particle encoding with fixed sequence can
+reach, under the decoder's charging rule (``charging=partial``: the decoder's partial charging,
+which never gives a longer makespan than full charging for the same particle) and, with
+``params["wait_repair"]``, the wait repair. It separates a heuristic's search error from the decoder's own
 restrictions: an exact optimum of SPEC section 4 is <= it, a heuristic is >= it. It is
 therefore reported with status ``feasible`` (not ``optimal``, which is reserved for the true
 section-4 optimum) and ``stats["decoder_space_optimal"] = True`` when the enumeration finished;
-with a time limit hit before the end, status ``time_limit`` and the best found so far.
+with a time limit hit before the end, status ``time_limit`` and the best found so far. When no
+particle decodes, the status is ``no_solution``: the decoder space is not the whole problem, so
+that is no proof of infeasibility (SPEC section 6).
 
 Only ``sequence=fixed`` (the decoder space); ``sequence=free`` is refused with a
 :class:`~easdst.errors.SolverError`, and so is any instance with N^M > :data:`MAX_PARTICLES`.
@@ -28,6 +32,7 @@ from easdst.decoder.reference import decode
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
 from easdst.result import Result
+from heuristics.base import coerce_param
 
 MAX_PARTICLES = 20_000_000
 CHUNK = 65_536
@@ -63,6 +68,10 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         )
     aware = variant.aware
     safety = float(options.params.get("safety_factor", 1.0))
+    rules = {
+        "wait_repair": coerce_param("wait_repair", options.params.get("wait_repair"), False),
+        "partial": variant.charging == "partial",
+    }
     best_penalty, best_assign = np.inf, np.zeros(m, dtype=np.int64)
     done, finished = 0, True
     while done < total:
@@ -75,17 +84,18 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             break
         count = min(CHUNK, total - done)
         chunk = particles(n, m, done, count)
-        ev = evaluate(compiled, chunk, energy_aware=aware, safety_factor=safety)
+        ev = evaluate(compiled, chunk, energy_aware=aware, safety_factor=safety, **rules)
         k = int(np.argmin(ev.penalty))
         if ev.penalty[k] < best_penalty:
             best_penalty, best_assign = float(ev.penalty[k]), chunk[k].copy()
         done += count
-    decoded = decode(compiled, best_assign, energy_aware=aware, safety_factor=safety)
+    decoded = decode(compiled, best_assign, energy_aware=aware, safety_factor=safety, **rules)
     stats: dict[str, object] = {
         "evaluations": done,
         "particles": total,
         "decoder_space_optimal": finished and decoded.feasible,
         "assignment": best_assign.tolist(),
+        **rules,
     }
     if decoded.feasible:
         stats["planned_makespan"] = int(decoded.makespan)
@@ -106,7 +116,7 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         status="feasible" if finished else "time_limit",
     )
     if not finished and not decoded.feasible:
-        result.status = "time_limit"
+        result.status = "time_limit"  # stopped before the end: nothing found, nothing proven
         result.message = f"time limit after {done} of {total} particles; none feasible yet"
     elif finished and not decoded.feasible:
         result.message = f"no particle of the decoder space is feasible ({decoded.reason})"

@@ -17,6 +17,8 @@ that both apply is written once here:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from easdst.compiled import CompiledInstance
@@ -93,3 +95,65 @@ def order_violations(
             sequence += max(0, int(completion[previous]) - int(completion[m]))
         previous = m
     return lateness, sequence
+
+
+def reserve_need(reserve: int, safety_factor: float) -> float:
+    """Eq 6 / Eq 16: the energy a task must leave, ``reserve[o] * safety_factor`` (a float)."""
+    return float(reserve) * float(safety_factor)
+
+
+def least_energy_covering(need: float) -> int:
+    """The least integer energy ``y`` with ``float(y) >= need`` (``need >= 0``)."""
+    return int(math.ceil(need))
+
+
+def previous_order_with_tasks(order_of: np.ndarray, n_orders: int) -> np.ndarray:
+    """int64[n_orders]: the nearest lower order that has tasks (-1: none), for Eq 17."""
+    has = np.zeros(n_orders, dtype=bool)
+    has[np.asarray(order_of, dtype=np.int64)] = True
+    out = np.full(n_orders, -1, dtype=np.int64)
+    last = -1
+    for m in range(n_orders):
+        out[m] = last
+        if has[m]:
+            last = m
+    return out
+
+
+def next_on_robot(assign: np.ndarray, order: np.ndarray, n_robots: int) -> np.ndarray:
+    """int64[M]: for decode position k, the next position taken by the same robot (-1: none).
+
+    The partial-charging lookahead of the decoder walks a robot's coming tasks with it.
+    """
+    n = len(order)
+    out = np.full(n, -1, dtype=np.int64)
+    following = np.full(max(n_robots, 1), -1, dtype=np.int64)
+    for k in range(n - 1, -1, -1):
+        r = int(assign[order[k]])
+        out[k] = following[r]
+        following[r] = k
+    return out
+
+
+def earliest_start(
+    bookings: list[tuple[int, int]], capacity: int, arrive: int, duration: int
+) -> int:
+    """SPEC section 5: the earliest ``s >= arrive`` at which a charge of ``duration`` fits.
+
+    It fits when at every instant of ``[s, s + duration)`` fewer than ``capacity`` of the
+    ``bookings`` (``(start, end)`` half-open intervals) overlap, so an idle gap before a later
+    booking is used when the whole charge fits in it. The earliest such ``s`` is ``arrive`` or the
+    end of a booking, so those are the only candidates tried. A zero-length charge takes no slot.
+    """
+    if duration <= 0:
+        return arrive
+    s = arrive
+    while not _fits(bookings, capacity, s, s + duration):
+        s = min(end for _, end in bookings if end > s)
+    return s
+
+
+def _fits(bookings: list[tuple[int, int]], capacity: int, s: int, e: int) -> bool:
+    # the overlap count on [s, e) is largest at s or at a booking start inside (s, e)
+    points = [s] + [b for b, _ in bookings if s < b < e]
+    return all(sum(1 for b, f in bookings if b <= t < f) < capacity for t in points)

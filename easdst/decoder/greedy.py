@@ -23,13 +23,19 @@ from easdst.decoder.reference import Decoder, Plan
 
 
 def greedy_assignment(
-    compiled: CompiledInstance, energy_aware: bool = True, safety_factor: float = 1.0
+    compiled: CompiledInstance,
+    energy_aware: bool = True,
+    safety_factor: float = 1.0,
+    *,
+    wait_repair: bool = False,
 ) -> np.ndarray:
     """The greedy particle: int64[M], the robot of each task.
 
-    A task that no robot can place gets robot 0 (the decoder then reports why).
+    A task that no robot can place gets robot 0 (the decoder then reports why). With
+    ``wait_repair`` the plans tried are those of the decoder with the wait repair (decode the
+    particle with the same option to get the same schedule).
     """
-    decoder = Decoder(compiled, energy_aware, safety_factor)
+    decoder = Decoder(compiled, energy_aware, safety_factor, wait_repair=wait_repair)
     assign = np.zeros(compiled.n_tasks, dtype=np.int64)
     completion = [-1] * compiled.n_orders  # -1: no task of the order placed yet
     for o in range(compiled.n_tasks):

@@ -8,12 +8,33 @@ global order. For task o on robot r, standing at node p with energy e at time t:
    drive to the pick node and execute.
 2. **Charge first** (Eq 7-9): otherwise, among the chargers reachable with energy >= 0 after
    which the task is feasible from a full battery, take the one minimising drive-there + wait +
-   charge + drive-to-pick (ties: lowest charger index); charge to E_max, taking
-   ``ceil((e_max - e_arrival) / rate)`` ds.
-3. **Charger slots** are booked in the order the decoder meets them: each charger has
-   ``capacity[c]`` slots, each free from the end of its last booking; a robot takes the slot
-   that frees earliest (ties: lowest slot) and waits until then (a ``wait`` event; sleeping
+   charge + drive-to-pick (ties: lowest charger index); charge to E_max (``charging=full``),
+   taking ``ceil((e_max - e_arrival) / rate)`` ds.
+3. **Charger slots** (SPEC section 5): bookings are made in the order the decoder meets them;
+   a robot starts charging at the earliest ``s >=`` its arrival at which, at every instant of
+   ``[s, s + charge time)``, fewer than ``capacity[c]`` robots are booked on the charger
+   (:func:`easdst.decoder.common.earliest_start`). An idle gap before a later booking is used
+   when the whole charge fits in it; otherwise the robot waits (a ``wait`` event; sleeping
    robots drain and harvest nothing).
+
+Options beyond the paper's rule (both off by default, i.e. in paper mode):
+
+* ``partial=True`` (``charging=partial``): a charge stops at the least level from which the
+  robot can do, directly, every coming task of its sequence that a full battery would have
+  covered before its next charge (the lookahead ends at the first task that even a full charge
+  from this charger leaves below its reserve); never more than E_max. Without the robot's
+  coming tasks (greedy dispatch, which does not know them) the lookahead is the one task being
+  placed. Alone, this rule is not always shorter than full charging: arriving at a later charge
+  point with less energy can make another charger the reachable or cheapest one, and shorter
+  bookings move other robots' slots (measured: 655 of 35,907 full-feasible random particles of
+  small synthetic instances came out longer, 40 infeasible). Since a full charge is also a
+  partial charge, :func:`decode` with ``partial`` decodes the particle both ways and keeps the
+  better (lower penalty; ties: the lookahead), so partial never gives a longer makespan than
+  full for the same particle, and brute force under partial is never above full.
+* ``wait_repair=True``: when the last task of an order (in decode order) would complete the
+  order before the previous order (Eq 17) and every earlier order is fully decoded, the robot
+  waits at the pick node so that the order completes exactly when the previous one did,
+  instead of the particle being rejected.
 
 The particle is infeasible when no charger is reachable, when the task is infeasible even from
 a full battery (decoding stops there), when an order misses its deadline, or when orders
@@ -81,10 +102,10 @@ class RobotState:
 
 @dataclass
 class Plan:
-    """The events that would place one task on one robot, and the slot booking they need."""
+    """The events that would place one task on one robot, and the charger booking they need."""
 
     events: list[Event]
-    booking: tuple[int, int] | None = None  # (charger, slot)
+    booking: tuple[int, int, int] | None = None  # (charger, start, end)
 
     @property
     def end(self) -> int:
@@ -100,7 +121,7 @@ class Plan:
 
 
 class Decoder:
-    """Step-wise decoder state: robots and charger slots (SPEC section 5).
+    """Step-wise decoder state: robots, charger bookings, order completions (SPEC section 5).
 
     Parameters
     ----------
@@ -110,26 +131,49 @@ class Decoder:
         False: the EU decoder (never charges).
     safety_factor
         Multiplies ``reserve[o]`` in the direct-execution test (the source's code uses 1.15).
+    wait_repair
+        Delay an order's last task so that the order does not complete before the previous one.
+    partial
+        Charge only what the coming tasks need (module docstring) instead of to E_max.
+    future
+        For each robot, its tasks in decode order (the partial-charging lookahead); None: each
+        lookahead is the task being placed.
     """
 
     def __init__(
-        self, compiled: CompiledInstance, energy_aware: bool = True, safety_factor: float = 1.0
+        self,
+        compiled: CompiledInstance,
+        energy_aware: bool = True,
+        safety_factor: float = 1.0,
+        *,
+        wait_repair: bool = False,
+        partial: bool = False,
+        future: list[list[int]] | None = None,
     ) -> None:
         self.ci = compiled
         self.energy_aware = energy_aware
         self.safety_factor = float(safety_factor)
+        self.wait_repair = wait_repair and compiled.ordered_orders
+        self.partial = partial
+        self.future = future
         self.robots = [
             RobotState(int(compiled.start_node[r]), 0, int(compiled.e0[r]))
             for r in range(compiled.n_robots)
         ]
-        self.free_at = [[0] * int(k) for k in compiled.capacity]
+        self.bookings: list[list[tuple[int, int]]] = [[] for _ in range(compiled.n_chargers)]
         self.net_leg = compiled.leg_net()
         self.net_task = compiled.task_net()
+        self.remaining = np.bincount(compiled.order_of, minlength=compiled.n_orders).tolist()
+        self.completion = [-1] * compiled.n_orders  # -1: no task of the order placed yet
+        self.previous = common.previous_order_with_tasks(compiled.order_of, compiled.n_orders)
 
     # ------------------------------------------------------------------ rules
+    def _need(self, o: int) -> float:
+        return common.reserve_need(int(self.ci.reserve[o]), self.safety_factor)
+
     def _covers_reserve(self, energy_after_task: int, o: int) -> bool:
         """Eq 6 / Eq 16: the battery after task o covers its (scaled) reserve."""
-        return float(energy_after_task) >= float(self.ci.reserve[o]) * self.safety_factor
+        return float(energy_after_task) >= self._need(o)
 
     def _energy_after(self, energy: int, node: int, o: int) -> int:
         pick = int(self.ci.pick_node[o])
@@ -144,12 +188,32 @@ class Decoder:
             return Plan(self._drive_and_execute(state.node, state.time, state.energy, o))
         return self._plan_with_charge(state, r, o)
 
+    def _charge_target(self, r: int, o: int, at: int, e_arrive: int) -> int:
+        """Level to charge to at charger node ``at`` before task o: E_max, or under ``partial``
+        the least level that covers the coming tasks a full charge would cover."""
+        e_max = int(self.ci.e_max[r])
+        if not self.partial:
+            return e_max
+        coming = [o]
+        if self.future is not None:
+            seq = self.future[r]
+            coming = seq[seq.index(o) :]
+        ci = self.ci
+        level, used, node = 0, 0, at
+        for j in coming:
+            used += int(self.net_leg[node, int(ci.pick_node[j])]) + int(self.net_task[j])
+            if float(e_max - used) < self._need(j):
+                break
+            level = max(level, used + common.least_energy_covering(self._need(j)))
+            node = int(ci.drop_node[j])
+        return max(level, e_arrive)
+
     def _plan_with_charge(self, state: RobotState, r: int, o: int) -> Plan | str:
         """Eq 7: the charger minimising drive-there + wait + charge + drive-to-pick."""
         ci = self.ci
         e_max = int(ci.e_max[r])
         pick = int(ci.pick_node[o])
-        best: tuple[int, int, int, int, int] | None = None  # cost, c, slot, begin, e_arrive
+        best: tuple[int, int, int, int, int] | None = None  # cost, c, begin, e_arrive, target
         reachable = False
         for c in range(ci.n_chargers):
             at = int(ci.charger_node[c])
@@ -159,31 +223,32 @@ class Decoder:
             reachable = True
             if not self._covers_reserve(self._energy_after(e_max, at, o), o):
                 continue
-            slot = int(np.argmin(self.free_at[c]))
-            begin = max(state.time + int(ci.leg_time[state.node, at]), self.free_at[c][slot])
-            leave = begin + ci.charge_time(c, e_max - e_arrive)
-            cost = leave + int(ci.leg_time[at, pick]) - state.time
+            target = self._charge_target(r, o, at, e_arrive)
+            duration = ci.charge_time(c, target - e_arrive)
+            arrive = state.time + int(ci.leg_time[state.node, at])
+            begin = common.earliest_start(self.bookings[c], int(ci.capacity[c]), arrive, duration)
+            cost = begin + duration + int(ci.leg_time[at, pick]) - state.time
             if best is None or cost < best[0]:
-                best = (cost, c, slot, begin, e_arrive)
+                best = (cost, c, begin, e_arrive, target)
         if best is None:
             return common.REASONS[common.FULL_NOT_ENOUGH if reachable else common.NO_CHARGER]  # type: ignore[return-value]
-        _, c, slot, begin, e_arrive = best
-        events = self._charge_detour(state, c, begin, e_arrive, e_max)
+        _, c, begin, e_arrive, target = best
+        events = self._charge_detour(state, c, begin, e_arrive, target)
         last = events[-1]
-        events += self._drive_and_execute(int(last.to_node), last.end, e_max, o)  # type: ignore[arg-type]
-        return Plan(events, booking=(c, slot))
+        events += self._drive_and_execute(int(last.to_node), last.end, target, o)  # type: ignore[arg-type]
+        return Plan(events, booking=(c, last.start, last.end))
 
     def _charge_detour(
-        self, state: RobotState, c: int, begin: int, e_arrive: int, e_max: int
+        self, state: RobotState, c: int, begin: int, e_arrive: int, target: int
     ) -> list[Event]:
-        """Drive to charger c, wait for the slot, charge to E_max (Eq 8-9)."""
+        """Drive to charger c, wait for the slot, charge to ``target`` (Eq 8-9)."""
         at = int(self.ci.charger_node[c])
         events = self._drive(state.node, at, state.time, state.energy)
         arrive = events[-1].end if events else state.time
         if begin > arrive:
             events.append(Event("wait", arrive, begin, e_arrive, e_arrive, at, at, None, c))
-        end = begin + self.ci.charge_time(c, e_max - e_arrive)
-        events.append(Event("charge", begin, end, e_arrive, e_max, at, at, None, c))
+        end = begin + self.ci.charge_time(c, target - e_arrive)
+        events.append(Event("charge", begin, end, e_arrive, target, at, at, None, c))
         return events
 
     def _drive(self, a: int, b: int, time: int, energy: int) -> list[Event]:
@@ -195,25 +260,43 @@ class Decoder:
         return [Event("travel", time, time + int(ci.leg_time[a, b]), energy, after, a, b)]
 
     def _drive_and_execute(self, node: int, time: int, energy: int, o: int) -> list[Event]:
-        """Drive to task o's pick node and execute it (Eq 10-13)."""
+        """Drive to task o's pick node, wait if the repair asks, execute it (Eq 10-13)."""
         ci = self.ci
         pick, drop = int(ci.pick_node[o]), int(ci.drop_node[o])
         events = self._drive(node, pick, time, energy)
         if events:
             time, energy = events[-1].end, events[-1].energy_after
+        delay = self._sequence_delay(o, time + int(ci.task_time[o]))
+        if delay > 0:
+            events.append(Event("wait", time, time + delay, energy, energy, pick, pick))
+            time += delay
         after = energy - int(ci.task_energy[o]) + int(ci.task_harvest[o])
         events.append(
             Event("task", time, time + int(ci.task_time[o]), energy, after, pick, drop, o)
         )
         return events
 
+    def _sequence_delay(self, o: int, end: int) -> int:
+        """Wait repair (Eq 17): how long the last task of o's order must wait, else 0."""
+        if not self.wait_repair:
+            return 0
+        m = int(self.ci.order_of[o])
+        prev = int(self.previous[m])
+        if self.remaining[m] != 1 or prev < 0 or any(self.remaining[:m]):
+            return 0
+        floor = self.completion[prev]
+        return 0 if max(self.completion[m], end) >= floor else floor - end
+
     def commit(self, r: int, plan: Plan) -> None:
-        """Apply a plan: the robot moves on, the charger slot is booked."""
+        """Apply a plan: the robot moves on, the charger is booked, the order progresses."""
         state = self.robots[r]
         if plan.booking is not None:
-            c, slot = plan.booking
-            charge = next(e for e in plan.events if e.kind == "charge")
-            self.free_at[c][slot] = charge.end
+            c, start, end = plan.booking
+            self.bookings[c].append((start, end))
+        task = plan.events[-1]
+        m = int(self.ci.order_of[task.task])  # type: ignore[index]
+        self.remaining[m] -= 1
+        self.completion[m] = max(self.completion[m], task.end)
         state.events.extend(plan.events)
         state.node, state.time, state.energy = plan.node, plan.end, plan.energy
 
@@ -227,6 +310,9 @@ def decode(
     priority: object | None = None,
     energy_aware: bool = True,
     safety_factor: float = 1.0,
+    *,
+    wait_repair: bool = False,
+    partial: bool = False,
 ) -> Decoded:
     """Decode one particle into a schedule (SPEC section 5).
 
@@ -242,10 +328,43 @@ def decode(
         False: the EU decoder (no charging; energy ignored for feasibility).
     safety_factor
         Multiplies the reserve in the direct-execution test (Eq 6).
+    wait_repair
+        Delay an order's last task instead of rejecting an out-of-sequence completion.
+    partial
+        Partial charging (``charging=partial``): charge what the coming tasks need.
     """
     assign = common.check_particle(compiled, assign)
     order = common.task_order(compiled.n_tasks, priority)
-    decoder = Decoder(compiled, energy_aware, safety_factor)
+    full = _decode_in_order(compiled, assign, order, energy_aware, safety_factor, wait_repair)
+    if not (partial and energy_aware):
+        return full
+    lookahead = _decode_in_order(
+        compiled, assign, order, energy_aware, safety_factor, wait_repair, partial=True
+    )
+    return lookahead if lookahead.penalty <= full.penalty else full
+
+
+def _decode_in_order(
+    compiled: CompiledInstance,
+    assign: np.ndarray,
+    order: np.ndarray,
+    energy_aware: bool,
+    safety_factor: float,
+    wait_repair: bool,
+    partial: bool = False,
+) -> Decoded:
+    """Decode ``assign`` taking the tasks in ``order`` with one charging rule."""
+    future: list[list[int]] = [[] for _ in range(compiled.n_robots)]
+    for o in order:
+        future[int(assign[o])].append(int(o))
+    decoder = Decoder(
+        compiled,
+        energy_aware,
+        safety_factor,
+        wait_repair=wait_repair,
+        partial=partial,
+        future=future,
+    )
     reason: str | None = None
     placed = 0
     for o in order:

@@ -6,7 +6,13 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.reference import Decoded
-from easdst.result import Result, Variant
+from easdst.result import STATUSES, Result, Variant
+
+#: SPEC section 6: a solver that found no schedule without a proof of infeasibility (every
+#: heuristic, brute force over the decoder) says ``no_solution``. It falls back to
+#: ``infeasible`` only while :data:`easdst.result.STATUSES` (the Result being retyped on main)
+#: does not list it yet.
+NO_SOLUTION = "no_solution" if "no_solution" in STATUSES else "infeasible"
 
 
 def to_result(
@@ -24,9 +30,9 @@ def to_result(
     """A Result for a decoded particle.
 
     Feasible: status ``feasible`` (or ``status`` when given, e.g. ``optimal`` for brute force),
-    objective = makespan, the schedule attached. Infeasible: status ``infeasible``, no objective
-    and no schedule (heuristics report only feasible results, SPEC section 5), the decoder's
-    reason as the message.
+    objective = makespan, the schedule attached. Infeasible: status :data:`NO_SOLUTION` (a
+    particle that does not decode is no proof), no objective and no schedule (heuristics report
+    only feasible results, SPEC section 5), the decoder's reason as the message.
     """
     if decoded.feasible:
         return Result(
@@ -44,7 +50,7 @@ def to_result(
     return Result(
         solver=solver,
         variant=variant,
-        status="infeasible",
+        status=status if status in ("time_limit", "error") else NO_SOLUTION,
         runtime_s=runtime_s,
         seed=seed,
         bound=bound,

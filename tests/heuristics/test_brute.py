@@ -8,6 +8,7 @@ import pytest
 
 from easdst.compiled import synthetic
 from easdst.decoder.batch import evaluate
+from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import SolverError
 from easdst.result import Variant
 from easdst.solvers import solve
@@ -63,4 +64,4 @@ def test_brute_force_on_a_small_warehouse_instance_passes_verify():
         assert verify(result.schedule, ci).ok
         assert result.objective <= solve(ci, "greedy").objective or not solve(ci, "greedy").feasible
     else:
-        assert result.status == "infeasible" and result.stats["evaluations"] == 2**7
+        assert result.status == NO_SOLUTION and result.stats["evaluations"] == 2**7

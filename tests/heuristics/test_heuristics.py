@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from easdst.compiled import synthetic
+from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import SolverError
 from easdst.result import Result, Variant
 from easdst.solvers import solve
@@ -172,11 +173,11 @@ def test_spawn_seeds_are_reproducible_and_distinct() -> None:
     assert spawn_seeds(2027, 5) != a[:5]
 
 
-def test_infeasible_instances_are_reported_without_a_schedule() -> None:
+def test_instances_without_a_found_schedule_report_no_solution_without_a_schedule() -> None:
     # deadlines far too tight: nothing can be feasible
     ci = synthetic(seed=1, robots=2, tasks=5, orders=2)
     ci = ci.replace(deadline=np.ones(ci.n_orders, dtype=np.int64))
     for solver in HEURISTICS:
         r = solve(ci, solver, seed=0, params={"population": 8, "iterations": 3})
-        assert r.status == "infeasible" and r.schedule is None and r.objective is None
+        assert r.status == NO_SOLUTION and r.schedule is None and r.objective is None
         assert "no feasible" in (r.message or "")

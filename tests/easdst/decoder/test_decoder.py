@@ -11,6 +11,7 @@ from easdst.compiled import synthetic
 from easdst.decoder import execute_eu, to_result
 from easdst.decoder.batch import evaluate
 from easdst.decoder.reference import decode
+from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import EasdstError
 from easdst.result import Variant
 from easdst.verify import verify
@@ -51,13 +52,14 @@ def cases(draw):
 
 
 @SETTINGS
-@given(cases(), st.booleans())
-def test_reference_and_batch_decoder_agree_exactly(case, energy_aware):
+@given(cases(), st.booleans(), st.booleans(), st.booleans())
+def test_reference_and_batch_decoder_agree_exactly(case, energy_aware, wait_repair, partial):
     ci, pop, priority, safety = case
-    batch = evaluate(ci, pop, priority, energy_aware=energy_aware, safety_factor=safety)
+    rules = {"wait_repair": wait_repair, "partial": partial}
+    batch = evaluate(ci, pop, priority, energy_aware=energy_aware, safety_factor=safety, **rules)
     for s in range(len(pop)):
         keys = None if priority is None else priority[s]
-        ref = decode(ci, pop[s], keys, energy_aware=energy_aware, safety_factor=safety)
+        ref = decode(ci, pop[s], keys, energy_aware=energy_aware, safety_factor=safety, **rules)
         assert ref.feasible == bool(batch.feasible[s])
         assert ref.makespan == int(batch.makespan[s])
         assert ref.penalty == float(batch.penalty[s])
@@ -95,16 +97,20 @@ def test_decoder_never_overfills_a_charger(case):
 
 
 @SETTINGS
-@given(cases(), st.booleans())
-def test_feasible_decoded_schedules_pass_verify_and_makespan_is_latest_event(case, aware):
+@given(cases(), st.booleans(), st.booleans(), st.booleans())
+def test_feasible_decoded_schedules_pass_verify_and_makespan_is_latest_event(
+    case, aware, wait_repair, partial
+):
     ci, pop, priority, safety = case
     variant = Variant(
         sequence="fixed" if priority is None else "free",
+        charging="partial" if partial else "full",
         energy="aware" if aware else "unaware",
     )
+    rules = {"wait_repair": wait_repair, "partial": partial}
     for s in range(len(pop)):
         keys = None if priority is None else priority[s]
-        d = decode(ci, pop[s], keys, energy_aware=aware, safety_factor=safety)
+        d = decode(ci, pop[s], keys, energy_aware=aware, safety_factor=safety, **rules)
         latest_task = max(
             (e.end for r in d.schedule.robots for e in r.events if e.kind == "task"), default=0
         )
@@ -155,14 +161,15 @@ def test_execute_eu_charges_a_robot_below_ten_percent():
     assert ex.completed
 
 
-def test_to_result_reports_feasible_and_infeasible():
+def test_to_result_reports_feasible_and_no_solution_without_proof():
     ci = synthetic(1, robots=2, tasks=5, deadline_slack=50)
     d = decode(ci, np.array([0, 1, 0, 1, 0]))
     res = to_result(ci, d, "test", Variant())
     assert res.status == "feasible" and res.objective == d.makespan and res.schedule
     tiny = ci.replace(e_max=np.full(2, 10), e0=np.full(2, 10))
     bad = to_result(tiny, decode(tiny, np.zeros(5, dtype=int)), "test", Variant())
-    assert bad.status == "infeasible" and bad.schedule is None and bad.message
+    assert bad.status == NO_SOLUTION and bad.schedule is None and bad.message
+    assert NO_SOLUTION in ("no_solution", "infeasible")  # "infeasible" only until STATUSES has it
 
 
 def test_decoder_rejects_particles_of_the_wrong_shape_or_robot():

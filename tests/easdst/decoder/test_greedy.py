@@ -8,6 +8,7 @@ import pytest
 from easdst.compiled import synthetic
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.reference import Decoder, Plan, decode
+from easdst.decoder.results import NO_SOLUTION
 from easdst.result import Variant
 from easdst.solvers import solve
 from easdst.verify import verify
@@ -61,7 +62,7 @@ def test_greedy_reports_infeasible_without_a_schedule():
     ci = synthetic(1, robots=2, tasks=5)
     heavy = ci.replace(task_energy=ci.task_energy * 1000)
     result = solve(heavy, "greedy")
-    assert result.status == "infeasible" and result.schedule is None and result.message
+    assert result.status == NO_SOLUTION and result.schedule is None and result.message
 
 
 def test_greedy_keeps_orders_in_sequence_where_earliest_finish_would_not():
