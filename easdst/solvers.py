@@ -6,7 +6,7 @@ returned schedule through :func:`easdst.verify.verify` (SPEC section 6): a sched
 is a bug, raised as :class:`ScheduleBug`, never a data point.
 
 Names: ``cpsat``, ``milp`` (``milp:highs`` by default; ``milp:gurobi``, ``milp:cplex``,
-``milp:scip``, ``milp:cbc`` when installed), ``brute``, ``greedy``, ``apso``, ``pso``, ``ga``.
+``milp:scip``, ``milp:cbc`` when installed), ``brute``, ``greedy``, ``apso``, ``pso``, ``ga``, ``ig`` (iterated greedy).
 To add a solver, write a module with ``solve(compiled, options)`` and add a line to
 ``SOLVERS`` (README: "Adding a solver").
 """
@@ -34,6 +34,7 @@ SOLVERS: dict[str, str] = {
     "apso": "heuristics.apso:solve",
     "pso": "heuristics.pso:solve",
     "ga": "heuristics.ga:solve",
+    "ig": "heuristics.ig:solve",
 }
 
 

@@ -27,7 +27,7 @@ def _print(table: Table) -> None:
     console.print(table)
 
 
-_WARM_SOLVERS = ("greedy", "apso", "ga", "pso")
+_WARM_SOLVERS = ("greedy", "apso", "ga", "pso", "ig")
 
 
 def _variant(sequence: str, charging: str, energy: str) -> Any:
@@ -39,7 +39,7 @@ def _variant(sequence: str, charging: str, energy: str) -> Any:
 def _warm_start(
     name: str | None, compiled: Any, variant: Any, seed: int, time_limit: float | None
 ) -> Any:
-    """A Result to warm-start from: a solver's (greedy, apso, ga, pso) or a solution file."""
+    """A Result to warm-start from: a solver's (greedy, apso, ga, pso, ig) or a solution file."""
     if name is None:
         return None
     from easdst.result import Result
@@ -54,9 +54,24 @@ def _warm_start(
         raise EasdstError(
             f"no solver or file {name!r}",
             field="--warm-start",
-            fix="use greedy, apso, ga, pso or a solution file from `easdst solve -o`",
+            fix="use greedy, apso, ga, pso, ig or a solution file from `easdst solve -o`",
         )
     return Result.load(path)
+
+
+def parse_params(pairs: list[str]) -> dict[str, str]:
+    """``--param KEY=VALUE`` pairs as a dict of strings (each solver checks and converts them)."""
+    params: dict[str, str] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise EasdstError(
+                f"--param {pair!r} is not KEY=VALUE",
+                field="--param",
+                fix="write e.g. --param stall=0 --param seed_greedy=true",
+            )
+        params[key.strip()] = value.strip()
+    return params
 
 
 def _seconds(value: int | None) -> str:
@@ -86,7 +101,7 @@ def _summary_table(result: Any) -> Table:
 def solve_cmd(
     file: Path = typer.Argument(..., help="instance file (or `easdst compile --json` output)"),
     solver: str = typer.Option(
-        ..., "--solver", help="cpsat, milp[:backend], brute, greedy, apso, pso, ga"
+        ..., "--solver", help="cpsat, milp[:backend], brute, greedy, apso, pso, ga, ig"
     ),
     output: Path | None = typer.Option(None, "-o", "--output", help="Result JSON to write"),
     sequence: str = typer.Option("fixed", "--sequence", help="fixed or free"),
@@ -100,7 +115,13 @@ def solve_cmd(
     ),
     iterations: int | None = typer.Option(None, "--iterations", help="heuristics: iterations"),
     warm_start: str | None = typer.Option(
-        None, "--warm-start", help="greedy, apso, ga, pso, or a solution FILE"
+        None, "--warm-start", help="greedy, apso, ga, pso, ig, or a solution FILE"
+    ),
+    param: list[str] | None = typer.Option(
+        None,
+        "--param",
+        help="solver setting KEY=VALUE, repeatable (e.g. stall=0, mutation=0.02, "
+        "seed_greedy=true, population=50, wait_repair=true, charge_rule=paper)",
     ),
 ) -> None:
     """Solve an instance, verify the schedule, print a summary and write the Result JSON."""
@@ -111,7 +132,7 @@ def solve_cmd(
     with _err.status(f"loading {file} ..."):
         compiled = load_compiled(file)
     hint = _warm_start(warm_start, compiled, variant, seed, time_limit)
-    params: dict[str, Any] = {}
+    params: dict[str, Any] = parse_params(param or [])
     if population is not None:
         params["population"] = population
     if iterations is not None:

@@ -286,10 +286,13 @@ def decode_one(
     rec_begin,
     rec_leave,
 ):  # pragma: no cover - compiled
-    """Decode one particle from position ``k0`` on; returns (makespan, penalty, reason).
+    """Decode one particle from position ``k0`` on; returns (makespan, penalty, reason, placed).
 
     Positions before ``k0`` are rebuilt from the records (which must be those of a particle
-    that agrees with this one on them); ``k0 = 0`` decodes from scratch.
+    that agrees with this one on them); ``k0 = 0`` decodes from scratch. A task whose robot is
+    -1 is left out (a search's partial solution: it is neither placed nor counted as undecoded,
+    and its order is complete without it); ``placed`` counts positions decoded or left out
+    before decoding stopped (``len(order)`` when it did not stop).
     """
     (
         start_node,
@@ -328,10 +331,15 @@ def decode_one(
         completion[m] = 0
         has_task[m] = False
         remaining[m] = order_size[m]
+    for k in range(n_tasks):
+        if assign[order[k]] < 0:
+            remaining[order_of[order[k]]] -= 1
     makespan = 0
     for k in range(k0):
         o = order[k]
         r = assign[o]
+        if r < 0:
+            continue
         node[r] = drop_node[o]
         time[r] = rec_end[k]
         energy[r] = rec_energy[k]
@@ -351,14 +359,18 @@ def decode_one(
         last = np.full(n_robots, -1, dtype=np.int64)
         for k in range(n_tasks - 1, -1, -1):
             r = assign[order[k]]
-            next_pos[k] = last[r]
-            last[r] = k
+            if r >= 0:
+                next_pos[k] = last[r]
+                last[r] = k
     # ---- decode positions k0 ..
     reason = 0
     placed = k0
     for k in range(k0, n_tasks):
         o = order[k]
         r = assign[o]
+        if r < 0:
+            placed += 1
+            continue
         pick = pick_node[o]
         p = node[r]
         t = time[r]
@@ -459,7 +471,7 @@ def decode_one(
         penalty = float(makespan)
     else:
         penalty = base * (1 + n_tasks - placed) + float(lateness) + float(out_of_sequence)
-    return makespan, penalty, reason
+    return makespan, penalty, reason, placed
 
 
 @njit(cache=True)
@@ -490,7 +502,7 @@ def _evaluate(
     energy_aware, safety_factor, wait_repair, partial = flags
     full = (energy_aware, safety_factor, wait_repair, False)
     for s in range(pop.shape[0]):
-        makespan, penalty, reason = decode_one(
+        makespan, penalty, reason, _ = decode_one(
             pop[s],
             order[s],
             0,
@@ -515,7 +527,7 @@ def _evaluate(
         if partial and energy_aware:
             # partial charging keeps the better of the lookahead rule and full charges
             # (reference decoder docstring: the lookahead alone is sometimes longer)
-            m2, p2, r2 = decode_one(
+            m2, p2, r2, _ = decode_one(
                 pop[s],
                 order[s],
                 0,

@@ -1,0 +1,714 @@
+"""Iterated greedy (``ig``): ruin and recreate with local search on per-robot task sequences.
+
+Registry name ``ig``. The method of Ruiz & Stutzle (EJOR 2007, 2008) and Fanjul-Peyro & Ruiz
+(EJOR 2010) for scheduling on unrelated parallel machines, here on the decoder of SPEC section 5
+(:func:`easdst.decoder.batch.decode_one`, compiled with Numba). A solution is the robot of each
+task plus, under ``sequence=free``, a decode order (a robot's sequence is its tasks in that
+order); under ``sequence=fixed`` the order is the global task order and only robots change.
+
+One iteration (all of it compiled; the Python face only checks the budget between chunks):
+
+1. **Ruin** ``d ~ U{ruin_min .. ruin_max}`` tasks (2-6), with one operator drawn uniformly:
+   *random* tasks; tasks of the *critical robot* (the one that ends last; the rest at random
+   if it has fewer); *related* tasks (a random seed task and the tasks whose pick points are
+   nearest to its pick point by leg time).
+2. **Recreate**, with one of two rules drawn uniformly: *best insertion* (removed tasks in
+   random order, each on the robot and, under ``free``, the position that scores best) or
+   *regret-2* (repeatedly insert the removed task whose best and second-best robot differ most).
+3. **Local search** off the critical robot: relocate one of its tasks to another robot (best
+   position), then swap one of its tasks with another robot's; first improvement, repeated
+   until no move improves (at most ``ls_rounds`` improvements per iteration).
+4. **Accept** (``acceptance``) the new solution or go back to the current one; keep the best.
+
+**Score.** Lexicographic: the decoder's penalty (the makespan when feasible, SPEC section 5),
+then the sum of squared robot end times, which rewards moves that shorten a non-critical robot
+and so opens the way for the next move off the critical one.
+
+**Incremental evaluation.** A move changes the decode from its first changed position on; the
+decoder resumes there from per-position records of the current solution (robot state after
+each task, charger bookings), so a move on task k re-decodes M - k positions, not M. Under
+``charging=partial`` the decoder's lookahead makes a charge depend on the robot's later tasks,
+so every move re-decodes from position 0. The robots are coupled through charger bookings and
+the wait repair (Eq 17), so the untouched robots are re-decoded too; per-robot re-scoring
+without coupling is not done.
+
+**Charging.** ``charge_rule=decoder`` (default): the decoder's rule for the variant (reserve
+test of Eq 6, charge to E_max, or under ``partial`` the decoder's lookahead charge), with the
+charger-slot rule of SPEC section 5. ``charge_rule=paper``: the paper's reserve rule with full
+charges even under ``partial``. ``charge_rule=dp`` (charging decisions per robot sequence from
+an exact per-robot DP with the other robots' bookings) needs ``easdst/decoder/charging_dp.py``
+(being written on another branch) and is refused until it is there.
+
+**Wait repair** (``wait_repair``, on by default here, off in paper mode elsewhere): an order's
+last task waits for the previous order's completion instead of the particle being rejected.
+
+**Acceptance** (``acceptance``): ``constant`` (default; Ruiz & Stutzle's constant temperature,
+``T = temperature * mean task time / 10``, worse solutions accepted with probability
+``exp(-(new - current) / T)``), ``better`` (accept only if not worse), ``late`` (late acceptance
+hill climbing over ``late_length`` iterations). The default was chosen by measurement
+(``benchmarks/equal_time.py --tune``; numbers in the benchmark's README).
+
+**Budget**: ``options.time_limit`` seconds of wall time, ``params["evaluations"]`` decoder calls
+(each resumed decode counts as one), or ``params["iterations"]``; whichever ends first. Without
+any, 1,000 iterations. **Start**: greedy dispatch (:func:`easdst.decoder.greedy.greedy_assignment`,
+with the same wait repair), or ``options.warm_start``'s assignment (and, under ``free``, its
+per-robot task order) when it is complete.
+
+The alns package (Ropke & Pisinger's outer loop in Python) is not used: this loop's iterations
+take tens of microseconds at M = 20, so a Python outer loop would cost far more than the 5 %
+the issue allows; the whole loop is compiled instead.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from easdst.compiled import CompiledInstance
+from easdst.decoder import reference, to_result
+from easdst.decoder.batch import Workspace, decode_one, instance_arrays
+from easdst.decoder.greedy import greedy_assignment
+from easdst.decoder.results import NO_SOLUTION
+from easdst.errors import ScheduleBug, SolverError
+from easdst.options import SolveOptions
+from easdst.result import Result
+from heuristics.base import coerce_param, spawn_seeds
+
+IG_DEFAULTS: dict[str, Any] = {
+    "iterations": 0,  # 0: no iteration limit (1,000 when no other budget is given)
+    "evaluations": 0,  # 0: no limit on decoder calls
+    "ruin_min": 2,
+    "ruin_max": 6,
+    "acceptance": "constant",
+    "temperature": 0.5,
+    "late_length": 50,
+    "ls_rounds": 50,
+    "wait_repair": True,
+    "charge_rule": "decoder",
+    "safety_factor": 1.0,
+}
+ACCEPTANCE = {"constant": 0, "better": 1, "late": 2}
+DEFAULT_ITERATIONS = 1000
+
+
+@dataclass(frozen=True)
+class IgParams:
+    """Validated settings of one ``ig`` run (module docstring; ``options.params``)."""
+
+    iterations: int
+    evaluations: int
+    ruin_min: int
+    ruin_max: int
+    acceptance: str
+    temperature: float
+    late_length: int
+    ls_rounds: int
+    wait_repair: bool
+    charge_rule: str
+    safety_factor: float
+
+
+def parse_params(params: dict[str, Any]) -> IgParams:
+    """``options.params`` checked against :data:`IG_DEFAULTS` (unknown keys are refused)."""
+    unknown = sorted(set(params) - set(IG_DEFAULTS))
+    if unknown:
+        raise SolverError(
+            f"unknown ig parameter(s) {', '.join(unknown)}",
+            field=f"params.{unknown[0]}",
+            fix="use one of " + ", ".join(sorted(IG_DEFAULTS)),
+        )
+    merged = {k: coerce_param(k, params.get(k), d) for k, d in IG_DEFAULTS.items()}
+    p = IgParams(**merged)
+    if p.acceptance not in ACCEPTANCE:
+        raise SolverError(
+            f"unknown acceptance {p.acceptance!r}",
+            field="params.acceptance",
+            fix="use " + ", ".join(ACCEPTANCE),
+        )
+    if p.charge_rule not in ("decoder", "paper", "dp"):
+        raise SolverError(
+            f"unknown charge_rule {p.charge_rule!r}",
+            field="params.charge_rule",
+            fix="use decoder or paper",
+        )
+    if p.charge_rule == "dp":
+        raise SolverError(
+            "charge_rule=dp needs the per-robot charging DP (easdst/decoder/charging_dp.py), "
+            "which is not on this branch yet",
+            field="params.charge_rule",
+            fix="use charge_rule=decoder or charge_rule=paper",
+        )
+    if not 1 <= p.ruin_min <= p.ruin_max:
+        raise SolverError(
+            "need 1 <= ruin_min <= ruin_max", field="params.ruin_min", fix="e.g. 2 and 6"
+        )
+    if p.iterations < 0 or p.evaluations < 0 or p.ls_rounds < 0 or p.late_length < 1:
+        raise SolverError(
+            "iterations, evaluations, ls_rounds must be >= 0 and late_length >= 1",
+            field="params",
+            fix="e.g. iterations=0 (no limit), late_length=50",
+        )
+    return p
+
+
+def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
+    """Registry entry ``ig`` (see the module docstring)."""
+    t0 = time.perf_counter()
+    p = parse_params(dict(options.params or {}))
+    variant = options.variant
+    free = variant.sequence == "free"
+    partial = variant.charging == "partial" and p.charge_rule == "decoder" and variant.aware
+    flags = (bool(variant.aware), float(p.safety_factor), bool(p.wait_repair), bool(partial))
+    iterations = p.iterations
+    if not iterations and not p.evaluations and options.time_limit is None:
+        iterations = DEFAULT_ITERATIONS
+    state = Search(compiled, flags, free)
+    assign, order = _start(compiled, options, p, free)
+    stats: dict[str, Any] = {
+        "iterations": 0,
+        "evaluations": 0,
+        "positions_decoded": 0,
+        "history_best": [],
+        "history_time": [],
+        "history_evaluations": [],
+        **{k: getattr(p, k) for k in IG_DEFAULTS},
+    }
+    if compiled.n_tasks:
+        state.begin(assign, order, _temperature(compiled, p), p, _seed(options.seed))
+        _run(state, p, iterations, options.time_limit, t0, stats)
+        assign, order = state.best_assign.copy(), state.best_order.copy()
+    return _result(compiled, options, p, flags, assign, order, stats, t0)
+
+
+def _seed(seed: int) -> int:
+    """A 31-bit seed for Numba's generator derived from ``options.seed``."""
+    return spawn_seeds(seed, 1)[0] % (2**31 - 1)
+
+
+def _temperature(compiled: CompiledInstance, p: IgParams) -> float:
+    """Ruiz & Stutzle's constant temperature: ``temperature * mean task time / 10``."""
+    if compiled.n_tasks == 0:
+        return 1.0
+    return max(1e-9, p.temperature * float(np.mean(compiled.task_time)) / 10.0)
+
+
+def _start(
+    compiled: CompiledInstance, options: SolveOptions, p: IgParams, free: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The start solution: a complete warm start, else greedy dispatch (with the wait repair)."""
+    m = compiled.n_tasks
+    order = np.arange(m, dtype=np.int64)
+    warm = options.warm_start
+    if warm is not None and warm.schedule is not None and m:
+        assign = np.asarray(warm.schedule.assignment(m), dtype=np.int64)
+        if (assign >= 0).all() and (assign < compiled.n_robots).all():
+            if free:
+                order = _order_of_schedule(warm, m)
+            return assign, order
+    assign = greedy_assignment(
+        compiled, energy_aware=options.variant.aware, wait_repair=p.wait_repair
+    )
+    return np.asarray(assign, dtype=np.int64), order
+
+
+def _order_of_schedule(warm: Result, m: int) -> np.ndarray:
+    """A decode order that keeps every robot's task order of a schedule (by task start)."""
+    start = np.zeros(m, dtype=np.int64)
+    assert warm.schedule is not None
+    for rs in warm.schedule.robots:
+        for e in rs.events:
+            if e.kind == "task" and e.task is not None:
+                start[e.task] = e.start
+    return np.lexsort((np.arange(m), start)).astype(np.int64)
+
+
+class Search:
+    """The arrays of one run: current, backup and best solutions and the decoder's records."""
+
+    def __init__(self, ci: CompiledInstance, flags: tuple[bool, float, bool, bool], free: bool):
+        self.ci = ci
+        self.inst = instance_arrays(ci)
+        self.flags = flags
+        self.free = free
+        m, n = ci.n_tasks, ci.n_robots
+        self.work = Workspace(ci).arrays()[:10]
+        # the decoder's per-position records (rows: end, energy, charger, begin, leave): the
+        # scratch ones the decoder writes, and the current solution's
+        self.rec = np.zeros((5, max(m, 1)), dtype=np.int64)
+        self.cur = self.rec.copy()
+        self.assign = np.zeros(m, dtype=np.int64)
+        self.order = np.arange(m, dtype=np.int64)
+        self.best_assign = self.assign.copy()
+        self.best_order = self.order.copy()
+        # related-task ruin: tasks sorted by leg time between pick points
+        pick = ci.pick_node
+        self.near = np.ascontiguousarray(
+            np.argsort(ci.leg_time[pick][:, pick], axis=1, kind="stable"), dtype=np.int64
+        )
+        # scalars: [cur_pen, cur_sec, best_pen, best_sec, temperature]
+        self.score = np.zeros(5, dtype=np.float64)
+        # counters: [iterations, evaluations, positions decoded, valid records, seed state]
+        self.count = np.zeros(5, dtype=np.int64)
+        self.end = np.zeros(n, dtype=np.int64)  # robot end times of the current solution
+        self.late = np.zeros(1, dtype=np.float64)
+        self.best_makespan = -1
+
+    def begin(
+        self, assign: np.ndarray, order: np.ndarray, temperature: float, p: IgParams, seed: int
+    ) -> None:
+        self.assign[:] = assign
+        self.order[:] = order
+        self.late = np.zeros(p.late_length, dtype=np.float64)
+        self.score[4] = temperature
+        _begin(seed, self.assign, self.order, self.inst, self.flags, self.work, self.rec, self.cur,
+               self.score, self.count, self.end, self.late)  # fmt: skip
+        self.best_assign[:] = self.assign
+        self.best_order[:] = self.order
+
+    def chunk(self, p: IgParams, iterations: int, evaluations: int) -> None:
+        """Run up to ``iterations`` iterations (and stop at ``evaluations`` decoder calls)."""
+        settings = np.array(
+            [p.ruin_min, p.ruin_max, ACCEPTANCE[p.acceptance], p.ls_rounds, int(self.free)],
+            dtype=np.int64,
+        )
+        _iterate(iterations, evaluations, settings, self.assign, self.order, self.inst,
+                 self.flags, self.work, self.rec, self.cur, self.score, self.count, self.end, self.late,
+                 self.near, self.best_assign, self.best_order)  # fmt: skip
+
+    @property
+    def best_penalty(self) -> float:
+        return float(self.score[2])
+
+
+def _run(
+    state: Search,
+    p: IgParams,
+    iterations: int,
+    time_limit: float | None,
+    t0: float,
+    stats: dict[str, Any],
+) -> None:
+    """Chunks of iterations until the budget ends; the history has one point per chunk."""
+    chunk = 1
+    while True:
+        done = int(state.count[0])
+        if iterations and done >= iterations:
+            break
+        if p.evaluations and state.count[1] >= p.evaluations:
+            break
+        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+            break
+        todo = chunk if not iterations else min(chunk, iterations - done)
+        c0 = time.perf_counter()
+        state.chunk(p, todo, p.evaluations)
+        took = time.perf_counter() - c0
+        if took < 0.02:
+            chunk *= 2
+        elif took > 0.1 and chunk > 1:
+            chunk //= 2
+        stats["history_best"].append(state.best_penalty)
+        stats["history_time"].append(round(time.perf_counter() - t0, 4))
+        stats["history_evaluations"].append(int(state.count[1]))
+    stats["iterations"] = int(state.count[0])
+    stats["evaluations"] = int(state.count[1])
+    stats["positions_decoded"] = int(state.count[2])
+
+
+def _result(
+    compiled: CompiledInstance,
+    options: SolveOptions,
+    p: IgParams,
+    flags: tuple[bool, float, bool, bool],
+    assign: np.ndarray,
+    order: np.ndarray,
+    stats: dict[str, Any],
+    t0: float,
+) -> Result:
+    """Decode the best solution with the reference decoder and wrap it (SPEC section 6)."""
+    aware, safety, wait_repair, partial = flags
+    priority = np.empty(len(order), dtype=np.float64)
+    priority[order] = np.arange(len(order), dtype=np.float64)
+    decoded = reference.decode(
+        compiled,
+        assign,
+        priority if options.variant.sequence == "free" else None,
+        energy_aware=aware,
+        safety_factor=safety,
+        wait_repair=wait_repair,
+        partial=partial,
+    )
+    best = stats["history_best"][-1] if stats["history_best"] else None
+    # the reference decoder must agree; under partial it may only do better (it also tries
+    # full charges, reference decoder docstring)
+    if best is not None and (decoded.penalty > best or (not partial and decoded.penalty != best)):
+        raise ScheduleBug(f"ig: search scored {best}, reference decoder gives {decoded.penalty}")
+    stats["assignment"] = assign.tolist()
+    if options.variant.sequence == "free":
+        stats["decode_order"] = order.tolist()
+    stats["planned_makespan"] = int(decoded.makespan) if decoded.feasible else None
+    stats["executed_makespan"] = stats["planned_makespan"] if aware else None
+    stats["failures"] = 0 if aware and decoded.feasible else None
+    if decoded.feasible and not aware:
+        from easdst.decoder import execute_eu
+
+        executed = execute_eu(
+            compiled, assign, priority if options.variant.sequence == "free" else None
+        )
+        stats["executed_makespan"] = int(executed.makespan)
+        stats["failures"] = int(executed.failures)
+    result = to_result(
+        compiled,
+        decoded,
+        "ig",
+        options.variant,
+        runtime_s=time.perf_counter() - t0,
+        seed=options.seed,
+        stats=stats,
+    )
+    if not decoded.feasible:
+        result.status = NO_SOLUTION
+        result.message = (
+            f"no feasible solution found in {stats['evaluations']} evaluations "
+            f"({decoded.reason}; this is not a proof that the instance is infeasible)"
+        )
+    return result
+
+
+# ---------------------------------------------------------------------------- compiled core
+# Invariant: the decoder's record arrays (rec) equal the current solution's (cur) everywhere
+# before and after every evaluation; an evaluation from k0 overwrites them from k0 on, and
+# _keep / _undo copy that tail one way or the other. ``work`` is the decoder's other scratch.
+
+
+@njit(cache=True)
+def _decode(k0, assign, order, inst, flags, work, rec, count):  # pragma: no cover - compiled
+    valid = count[3]
+    if k0 > valid:
+        k0 = valid
+    if flags[3]:
+        k0 = 0  # partial charging: a charge's lookahead depends on the robot's later tasks
+    ms, pen, reason, placed = decode_one(
+        assign, order, k0, inst, flags, work[0], work[1], work[2], work[3], work[4], work[5],
+        work[6], work[7], work[8], work[9], rec[0], rec[1], rec[2], rec[3], rec[4],
+    )  # fmt: skip
+    time = work[1]
+    sec = 0.0
+    for r in range(time.shape[0]):
+        sec += float(time[r]) * float(time[r])
+    count[1] += 1
+    count[2] += order.shape[0] - k0
+    return pen, sec, k0, placed
+
+
+@njit(cache=True)
+def _keep(k0, placed, work, rec, cur, end, count):  # pragma: no cover - compiled
+    cur[:, k0:] = rec[:, k0:]
+    end[:] = work[1]
+    count[3] = placed
+
+
+@njit(cache=True)
+def _undo(k0, rec, cur):  # pragma: no cover - compiled
+    rec[:, k0:] = cur[:, k0:]
+
+
+@njit(cache=True)
+def _begin(
+    seed, assign, order, inst, flags, work, rec, cur, score, count, end, late
+):  # pragma: no cover
+    np.random.seed(seed)
+    count[3] = 0
+    pen, sec, k0, placed = _decode(0, assign, order, inst, flags, work, rec, count)
+    _keep(0, placed, work, rec, cur, end, count)
+    score[0] = pen
+    score[1] = sec
+    score[2] = pen
+    score[3] = sec
+    late[:] = pen
+
+
+@njit(cache=True)
+def _better(pen, sec, ref_pen, ref_sec):  # pragma: no cover - compiled
+    return pen < ref_pen or (pen == ref_pen and sec < ref_sec)
+
+
+@njit(cache=True)
+def _move(order, pos, a, b):  # pragma: no cover - compiled
+    """Move the entry at index a of the decode order to index b (shifting those between)."""
+    x = order[a]
+    if a < b:
+        for i in range(a, b):
+            order[i] = order[i + 1]
+            pos[order[i]] = i
+    else:
+        for i in range(a, b, -1):
+            order[i] = order[i - 1]
+            pos[order[i]] = i
+    order[b] = x
+    pos[x] = b
+
+
+@njit(cache=True)
+def _targets(order, assign, r, a, out):  # pragma: no cover - compiled
+    """Indices b to which moving the entry at index a puts it before each of robot r's tasks,
+    or after its last; returns how many (the current index a when r has no task)."""
+    n = 0
+    last = -1
+    for i in range(order.shape[0]):
+        if i != a and assign[order[i]] == r:
+            out[n] = i - 1 if a < i else i
+            n += 1
+            last = i
+    if last < 0:
+        out[0] = a
+        return 1
+    out[n] = last if a < last else last + 1
+    return n + 1
+
+
+@njit(cache=True)
+def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count, skip_robot, cand):
+    # pragma: no cover - compiled
+    """Best and second-best robot (and position) for task o, which is out (assign[o] = -1).
+
+    Returns (best_pen, best_sec, best_r, best_b, second_pen); the solution is left unchanged.
+    """
+    n_robots = inst[0].shape[0]
+    best_pen = np.inf
+    best_sec = np.inf
+    best_r = -1
+    best_b = pos[o]
+    first = np.inf  # the two lowest per-robot penalties (regret-2)
+    second = np.inf
+    a = pos[o]
+    for r in range(n_robots):
+        if r == skip_robot:
+            continue
+        n_b = _targets(order, assign, r, a, cand) if free else 1
+        if not free:
+            cand[0] = a
+        r_best = np.inf
+        for t in range(n_b):
+            b = cand[t]
+            if b != a:
+                _move(order, pos, a, b)
+            assign[o] = r
+            pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+            _undo(k0, rec, cur)
+            assign[o] = -1
+            if b != a:
+                _move(order, pos, b, a)
+            if pen < r_best:
+                r_best = pen
+            if _better(pen, sec, best_pen, best_sec):
+                best_pen, best_sec, best_r, best_b = pen, sec, r, b
+        if r_best < first:
+            first, second = r_best, first
+        elif r_best < second:
+            second = r_best
+    return best_pen, best_sec, best_r, best_b, second
+
+
+@njit(cache=True)
+def _apply(
+    o, r, b, assign, order, pos, inst, flags, work, rec, cur, end, count
+):  # pragma: no cover
+    a = pos[o]
+    if b != a:
+        _move(order, pos, a, b)
+    assign[o] = r
+    pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+    _keep(k0, placed, work, rec, cur, end, count)
+    return pen, sec
+
+
+@njit(cache=True)
+def _remove(o, assign, order, pos, inst, flags, work, rec, cur, end, count):  # pragma: no cover
+    assign[o] = -1
+    pen, sec, k0, placed = _decode(pos[o], assign, order, inst, flags, work, rec, count)
+    _keep(k0, placed, work, rec, cur, end, count)
+    return pen, sec
+
+
+@njit(cache=True)
+def _critical(end):  # pragma: no cover - compiled
+    best = 0
+    for r in range(end.shape[0]):
+        if end[r] > end[best]:
+            best = r
+    return best
+
+
+@njit(cache=True)
+def _ruin(d, operator, assign, near, end, removed):  # pragma: no cover - compiled
+    """Choose d distinct tasks to remove (random, critical robot, related); returns how many."""
+    m = assign.shape[0]
+    taken = np.zeros(m, dtype=np.bool_)
+    n = 0
+    if operator == 1:
+        crit = _critical(end)
+        own = np.flatnonzero(assign == crit)
+        np.random.shuffle(own)
+        for i in range(min(d, own.shape[0])):
+            removed[n] = own[i]
+            taken[own[i]] = True
+            n += 1
+    elif operator == 2:
+        s = np.random.randint(m)
+        for i in range(m):
+            if n >= d:
+                break
+            j = near[s, i]
+            if not taken[j]:
+                removed[n] = j
+                taken[j] = True
+                n += 1
+    while n < d:
+        j = np.random.randint(m)
+        if not taken[j]:
+            removed[n] = j
+            taken[j] = True
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _recreate(removed, n, regret, assign, order, pos, free, inst, flags, work, rec, cur, end, count,
+              cand):  # pragma: no cover - compiled  # fmt: skip
+    pen = np.inf
+    sec = np.inf
+    left = removed[:n].copy()
+    np.random.shuffle(left)
+    k = n
+    while k > 0:
+        pick = 0
+        if regret:
+            best_regret = -1.0
+            for i in range(k):
+                bp, bs, br, bb, second = _insert_best(
+                    left[i], assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
+                )
+                gap = second - bp if second < np.inf else 1e300
+                if gap > best_regret:
+                    best_regret = gap
+                    pick = i
+        o = left[pick]
+        bp, bs, br, bb, second = _insert_best(
+            o, assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
+        )
+        pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur, end, count)
+        left[pick] = left[k - 1]
+        k -= 1
+    return pen, sec
+
+
+@njit(cache=True)
+def _local_search(rounds, assign, order, pos, free, inst, flags, work, rec, cur, end, count, cand,
+                  pen, sec):  # pragma: no cover - compiled  # fmt: skip
+    """Relocate, then swap, tasks off the critical robot; first improvement, ``rounds`` times."""
+    m = assign.shape[0]
+    for _ in range(rounds):
+        crit = _critical(end)
+        improved = False
+        own = np.flatnonzero(assign == crit)
+        for i in range(own.shape[0]):  # relocate
+            o = own[i]
+            assign[o] = -1
+            bp, bs, br, bb, second = _insert_best(
+                o, assign, order, pos, free, inst, flags, work, rec, cur, count, crit, cand
+            )
+            assign[o] = crit
+            if br >= 0 and _better(bp, bs, pen, sec):
+                pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur,
+                                  end, count)  # fmt: skip
+                improved = True
+                break
+        if improved:
+            continue
+        for i in range(own.shape[0]):  # swap
+            o = own[i]
+            for o2 in range(m):
+                r2 = assign[o2]
+                if r2 == crit or r2 < 0:
+                    continue
+                assign[o] = r2
+                assign[o2] = crit
+                p2, s2, k0, placed = _decode(min(pos[o], pos[o2]), assign, order, inst, flags,
+                                             work, rec, count)  # fmt: skip
+                if _better(p2, s2, pen, sec):
+                    _keep(k0, placed, work, rec, cur, end, count)
+                    pen, sec = p2, s2
+                    improved = True
+                    break
+                _undo(k0, rec, cur)
+                assign[o] = crit
+                assign[o2] = r2
+            if improved:
+                break
+        if not improved:
+            break
+    return pen, sec
+
+
+@njit(cache=True)
+def _iterate(iterations, max_evals, settings, assign, order, inst, flags, work, rec, cur, score,
+             count, end, late, near, best_assign, best_order):  # pragma: no cover  # fmt: skip
+    ruin_min, ruin_max, acceptance, ls_rounds, free = (
+        settings[0], settings[1], settings[2], settings[3], settings[4] == 1,
+    )  # fmt: skip
+    m = assign.shape[0]
+    pos = np.empty(m, dtype=np.int64)
+    for k in range(m):
+        pos[order[k]] = k
+    cand = np.empty(m + 1, dtype=np.int64)
+    removed = np.empty(m, dtype=np.int64)
+    keep_assign = assign.copy()
+    keep_order = order.copy()
+    keep_cur = cur.copy()
+    keep_end = end.copy()
+    temperature = score[4]
+    for _ in range(iterations):
+        if max_evals > 0 and count[1] >= max_evals:
+            break
+        keep_assign[:] = assign
+        keep_order[:] = order
+        keep_cur[:, :] = cur
+        keep_end[:] = end
+        keep_valid = count[3]
+        d = min(m, ruin_min + np.random.randint(ruin_max - ruin_min + 1))
+        n = _ruin(d, np.random.randint(3), assign, near, end, removed)
+        for i in range(n):
+            _remove(removed[i], assign, order, pos, inst, flags, work, rec, cur, end, count)
+        pen, sec = _recreate(removed, n, np.random.randint(2) == 1, assign, order, pos, free,
+                             inst, flags, work, rec, cur, end, count, cand)  # fmt: skip
+        pen, sec = _local_search(ls_rounds, assign, order, pos, free, inst, flags, work, rec,
+                                 cur, end, count, cand, pen, sec)  # fmt: skip
+        cur_pen, cur_sec = score[0], score[1]
+        accept = not _better(cur_pen, cur_sec, pen, sec)  # not worse
+        if not accept:
+            if acceptance == 0:
+                accept = np.random.random() < np.exp(-(pen - cur_pen) / temperature)
+            elif acceptance == 2:
+                accept = pen <= late[count[0] % late.shape[0]]
+        if accept:
+            score[0], score[1] = pen, sec
+            if _better(pen, sec, score[2], score[3]):
+                score[2], score[3] = pen, sec
+                best_assign[:] = assign
+                best_order[:] = order
+        else:
+            assign[:] = keep_assign
+            order[:] = keep_order
+            for k in range(m):
+                pos[order[k]] = k
+            cur[:, :] = keep_cur
+            rec[:, :] = keep_cur
+            end[:] = keep_end
+            count[3] = keep_valid
+        if acceptance == 2:
+            late[count[0] % late.shape[0]] = score[0]
+        count[0] += 1
