@@ -30,7 +30,17 @@ Decisions (SPEC sections 5 and 8):
 * **Warm start**: with ``params["seed_greedy"]`` the greedy assignment
   (:func:`easdst.decoder.greedy.greedy_assignment`) replaces one random member of the initial
   population; a complete ``options.warm_start`` schedule is injected the same way. Off by
-  default, as in the study.
+  default under ``sequence=fixed``, as in the study.
+* **Free sequences** (``sequence=free``, beyond the study): the random keys are repaired
+  order-major (:func:`order_major`, ``params["order_major"]``, on by default) and the greedy
+  particle, with keys in global order, is seeded by default (``seed_greedy`` unless given), so
+  APSO, PSO and GA find a feasible schedule wherever greedy dispatch does. Measured on
+  Scenario A (M = 20..80) and B (N = 6, 9, 10, 16), 3 seeds each, paper settings, 72 runs:
+  without either, no feasible schedule at M >= 60 or on any Scenario B instance (49 runs
+  without one); with the key repair alone, 5 runs without one (all at N = 16); with both, none.
+* **Fair protocol**: every key above can be set from the command line
+  (``easdst solve --param stall=0 --param seed_greedy=true ...``); the paper protocol stays the
+  default. ``wait_repair`` (SPEC section 5) is off by default, as in paper mode.
 """
 
 from __future__ import annotations
@@ -52,6 +62,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "safety_factor": 1.0,
     "seed_greedy": False,
     "wait_repair": False,
+    "order_major": True,
 }
 
 
@@ -74,6 +85,9 @@ class HeuristicParams:
         Put the greedy assignment into the initial population.
     wait_repair
         Decode with the wait repair (SPEC section 5; off in paper mode).
+    order_major
+        ``sequence=free`` only: repair the random keys so that the decoder takes the tasks
+        order by order (:func:`order_major`); the keys then order the tasks within an order.
     extra
         The heuristic's own settings (e.g. PSO's ``form``), defaults filled in.
     """
@@ -84,6 +98,7 @@ class HeuristicParams:
     safety_factor: float = 1.0
     seed_greedy: bool = False
     wait_repair: bool = False
+    order_major: bool = True
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -131,6 +146,7 @@ def parse_params(params: dict[str, Any], extra_defaults: dict[str, Any]) -> Heur
         safety_factor=merged["safety_factor"],
         seed_greedy=merged["seed_greedy"],
         wait_repair=merged["wait_repair"],
+        order_major=merged["order_major"],
         extra={k: merged[k] for k in extra_defaults},
     )
 
@@ -159,6 +175,23 @@ def coerce_param(key: str, value: Any, default: Any) -> Any:
             fix=f"e.g. {default!r}",
         ) from None
     return value
+
+
+def order_major(priority: np.ndarray, order_of: np.ndarray) -> np.ndarray:
+    """Random keys repaired so that the decoder takes the tasks order by order (Eq 15, 17).
+
+    ``2 * order_of[o] + k / (1 + k)`` for a key ``k >= 0``: the map ``k / (1 + k)`` is
+    increasing into ``[0, 1)``, so the keys keep their order within an order and every task of
+    order m comes before every task of order m + 1. Unrepaired, random keys interleave the
+    orders, and almost no particle of a warehouse instance meets the deadlines and the order
+    sequence: with ``--sequence free`` APSO, PSO and GA found no feasible schedule on any
+    Scenario A instance with M >= 60 or Scenario B instance (3 seeds each, paper settings),
+    where greedy dispatch finds one at once. The repaired space still holds every schedule of
+    ``sequence=fixed`` (keys increasing with the task index) and every reordering of a robot's
+    tasks within an order.
+    """
+    keys = np.abs(np.asarray(priority, dtype=np.float64))
+    return 2.0 * np.asarray(order_of, dtype=np.float64)[None, :] + keys / (1.0 + keys)
 
 
 def spawn_seeds(root_seed: int, n: int) -> list[int]:
@@ -223,6 +256,8 @@ class Context:
         assign = np.ascontiguousarray(assign, dtype=np.int64)
         if priority is not None:
             priority = np.ascontiguousarray(priority, dtype=np.float64)
+            if self.free and self.params.order_major:
+                priority = order_major(priority, self.compiled.order_of)
         ev = evaluate(
             self.compiled,
             assign,
@@ -309,8 +344,11 @@ def run(
         The heuristic's own parameters and their defaults.
     """
     t0 = time.perf_counter()
-    params = parse_params(dict(options.params or {}), extra_defaults)
     variant: Variant = options.variant
+    given = dict(options.params or {})
+    if variant.sequence == "free" and given.get("seed_greedy") is None:
+        given["seed_greedy"] = True  # free sequences: seeded by default (module docstring)
+    params = parse_params(given, extra_defaults)
     rng = np.random.default_rng(np.random.SeedSequence(options.seed))
     ctx = Context(
         compiled,
