@@ -69,13 +69,13 @@ import numpy as np
 from numba import njit
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder import reference, to_result
+from easdst.decoder import plan_execution, reference, to_result
 from easdst.decoder.batch import Workspace, decode_one, instance_arrays
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import ScheduleBug, SolverError
 from easdst.options import SolveOptions
-from easdst.result import Result
+from easdst.result import History, Result
 from heuristics.base import coerce_param, spawn_seeds
 
 IG_DEFAULTS: dict[str, Any] = {
@@ -169,19 +169,17 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     state = Search(compiled, flags, free)
     assign, order = _start(compiled, options, p, free)
     stats: dict[str, Any] = {
-        "iterations": 0,
-        "evaluations": 0,
         "positions_decoded": 0,
-        "history_best": [],
-        "history_time": [],
         "history_evaluations": [],
         **{k: getattr(p, k) for k in IG_DEFAULTS},
     }
+    history = History()
     if compiled.n_tasks:
         state.begin(assign, order, _temperature(compiled, p), p, _seed(options.seed))
-        _run(state, p, iterations, options.time_limit, t0, stats)
+        _run(state, p, iterations, options.time_limit, t0, stats, history)
         assign, order = state.best_assign.copy(), state.best_order.copy()
-    return _result(compiled, options, p, flags, assign, order, stats, t0)
+    counts = (int(state.count[0]), int(state.count[1]))
+    return _result(compiled, options, flags, assign, order, stats, history, counts, t0)
 
 
 def _seed(seed: int) -> int:
@@ -291,8 +289,10 @@ def _run(
     time_limit: float | None,
     t0: float,
     stats: dict[str, Any],
+    history: History,
 ) -> None:
-    """Chunks of iterations until the budget ends; the history has one point per chunk."""
+    """Chunks of iterations until the budget ends; the history has one point per chunk
+    (best and current penalty, seconds; ``stats["history_evaluations"]``: decoder calls)."""
     chunk = 1
     while True:
         done = int(state.count[0])
@@ -310,22 +310,22 @@ def _run(
             chunk *= 2
         elif took > 0.1 and chunk > 1:
             chunk //= 2
-        stats["history_best"].append(state.best_penalty)
-        stats["history_time"].append(round(time.perf_counter() - t0, 4))
+        history.best.append(state.best_penalty)
+        history.mean.append(float(state.score[0]))  # the current solution (a population of 1)
+        history.time_s.append(round(time.perf_counter() - t0, 4))
         stats["history_evaluations"].append(int(state.count[1]))
-    stats["iterations"] = int(state.count[0])
-    stats["evaluations"] = int(state.count[1])
     stats["positions_decoded"] = int(state.count[2])
 
 
 def _result(
     compiled: CompiledInstance,
     options: SolveOptions,
-    p: IgParams,
     flags: tuple[bool, float, bool, bool],
     assign: np.ndarray,
     order: np.ndarray,
     stats: dict[str, Any],
+    history: History,
+    counts: tuple[int, int],
     t0: float,
 ) -> Result:
     """Decode the best solution with the reference decoder and wrap it (SPEC section 6)."""
@@ -341,25 +341,20 @@ def _result(
         wait_repair=wait_repair,
         partial=partial,
     )
-    best = stats["history_best"][-1] if stats["history_best"] else None
+    best = history.best[-1] if history.best else None
     # the reference decoder must agree; under partial it may only do better (it also tries
     # full charges, reference decoder docstring)
     if best is not None and (decoded.penalty > best or (not partial and decoded.penalty != best)):
         raise ScheduleBug(f"ig: search scored {best}, reference decoder gives {decoded.penalty}")
+    free = options.variant.sequence == "free"
     stats["assignment"] = assign.tolist()
-    if options.variant.sequence == "free":
+    if free:
         stats["decode_order"] = order.tolist()
-    stats["planned_makespan"] = int(decoded.makespan) if decoded.feasible else None
-    stats["executed_makespan"] = stats["planned_makespan"] if aware else None
-    stats["failures"] = 0 if aware and decoded.feasible else None
-    if decoded.feasible and not aware:
-        from easdst.decoder import execute_eu
-
-        executed = execute_eu(
-            compiled, assign, priority if options.variant.sequence == "free" else None
-        )
-        stats["executed_makespan"] = int(executed.makespan)
-        stats["failures"] = int(executed.failures)
+    execution = None
+    if decoded.feasible:
+        keys = priority if free else None
+        execution = plan_execution(compiled, assign, keys, decoded.makespan, energy_aware=aware)
+    trace = _improvements(history)
     result = to_result(
         compiled,
         decoded,
@@ -368,14 +363,28 @@ def _result(
         runtime_s=time.perf_counter() - t0,
         seed=options.seed,
         stats=stats,
+        execution=execution,
+        history=history,
+        trace=trace,
+        iterations=counts[0],
+        evaluations=counts[1],
     )
     if not decoded.feasible:
         result.status = NO_SOLUTION
         result.message = (
-            f"no feasible solution found in {stats['evaluations']} evaluations "
+            f"no feasible solution found in {counts[1]} evaluations "
             f"({decoded.reason}; this is not a proof that the instance is infeasible)"
         )
     return result
+
+
+def _improvements(history: History) -> list[tuple[float, float]]:
+    """The incumbent trace: ``(seconds, objective)`` at each improvement of the best."""
+    trace: list[tuple[float, float]] = []
+    for t, best in zip(history.time_s, history.best, strict=True):
+        if not trace or best < trace[-1][1]:
+            trace.append((t, best))
+    return trace
 
 
 # ---------------------------------------------------------------------------- compiled core

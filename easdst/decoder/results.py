@@ -6,12 +6,12 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.reference import Decoded
-from easdst.result import STATUSES, Result, Variant
+from easdst.result import STATUSES, Execution, History, Result, Variant
 
 #: SPEC section 6: a solver that found no schedule without a proof of infeasibility (every
 #: heuristic, brute force over the decoder) says ``no_solution``. It falls back to
-#: ``infeasible`` only while :data:`easdst.result.STATUSES` (the Result being retyped on main)
-#: does not list it yet.
+#: ``infeasible`` only while :data:`easdst.result.STATUSES` (owned by the Result module) does
+#: not list it yet.
 NO_SOLUTION = "no_solution" if "no_solution" in STATUSES else "infeasible"
 
 
@@ -26,6 +26,11 @@ def to_result(
     bound: int | None = None,
     stats: dict[str, Any] | None = None,
     status: str | None = None,
+    execution: Execution | None = None,
+    history: History | None = None,
+    trace: list[tuple[float, float]] | None = None,
+    iterations: int | None = None,
+    evaluations: int | None = None,
 ) -> Result:
     """A Result for a decoded particle.
 
@@ -35,7 +40,7 @@ def to_result(
     only feasible results, SPEC section 5), the decoder's reason as the message.
     """
     if decoded.feasible:
-        return Result(
+        result = Result(
             solver=solver,
             variant=variant,
             status=status or "feasible",
@@ -46,15 +51,20 @@ def to_result(
             schedule=decoded.schedule,
             stats=dict(stats or {}),
             instance=compiled.name,
+            execution=execution,
         )
-    return Result(
-        solver=solver,
-        variant=variant,
-        status=status if status in ("time_limit", "error") else NO_SOLUTION,
-        runtime_s=runtime_s,
-        seed=seed,
-        bound=bound,
-        stats=dict(stats or {}),
-        instance=compiled.name,
-        message=f"no feasible particle found: {decoded.reason}",
-    )
+    else:
+        result = Result(
+            solver=solver,
+            variant=variant,
+            status=status if status in ("time_limit", "error") else NO_SOLUTION,
+            runtime_s=runtime_s,
+            seed=seed,
+            bound=bound,
+            stats=dict(stats or {}),
+            instance=compiled.name,
+            message=f"no feasible particle found: {decoded.reason}",
+        )
+    result.history, result.trace = history, trace
+    result.iterations, result.evaluations = iterations, evaluations
+    return result

@@ -37,7 +37,7 @@ def test_ig_schedules_pass_verify_and_are_no_worse_than_greedy(variant, seed):
     ci = synthetic(seed, robots=3, tasks=9, orders=3, chargers=2, battery=0.2, deadline_slack=20)
     greedy = solve(ci, "greedy", variant)
     result = solve(ci, "ig", variant, seed=seed, params=BUDGET)
-    assert result.status == "feasible" and result.stats["verified"]
+    assert result.status == "feasible" and result.verified
     report = verify(result.schedule, ci, variant)
     assert report.ok, report.errors
     assert result.objective == report.makespan
@@ -49,7 +49,7 @@ def test_ig_is_reproducible_under_an_evaluation_budget():
     a = solve(ci, "ig", seed=7, params=BUDGET)
     b = solve(ci, "ig", seed=7, params=BUDGET)
     assert a.objective == b.objective and a.stats["assignment"] == b.stats["assignment"]
-    assert a.stats["evaluations"] >= BUDGET["evaluations"]
+    assert a.evaluations is not None and a.evaluations >= BUDGET["evaluations"]
 
 
 def test_ig_stops_at_its_time_limit_and_records_an_anytime_history():
@@ -57,7 +57,8 @@ def test_ig_stops_at_its_time_limit_and_records_an_anytime_history():
     result = solve(ci, "ig", time_limit=1.0, seed=0)
     assert result.status == "feasible"
     assert result.runtime_s < 3.0  # chunks of at most ~0.1 s after the first
-    best, when = result.stats["history_best"], result.stats["history_time"]
+    assert result.history is not None and result.trace
+    best, when = result.history.best, result.history.time_s
     assert len(best) == len(when) >= 1
     assert all(x >= y for x, y in zip(best, best[1:], strict=False))  # never gets worse
     assert best[-1] == result.objective
@@ -83,7 +84,8 @@ def test_ig_refuses_unknown_parameters_and_the_missing_charging_dp():
 def test_ig_parameters_from_the_command_line_are_strings_and_are_converted():
     ci = synthetic(1, robots=2, tasks=6)
     result = solve(ci, "ig", params={"evaluations": "2000", "wait_repair": "false"})
-    assert result.stats["evaluations"] >= 2000 and result.stats["wait_repair"] is False
+    assert result.evaluations is not None and result.evaluations >= 2000
+    assert result.stats["wait_repair"] is False
 
 
 def random_small(k: int):
