@@ -32,12 +32,15 @@ so every move re-decodes from position 0. The robots are coupled through charger
 the wait repair (Eq 17), so the untouched robots are re-decoded too; per-robot re-scoring
 without coupling is not done.
 
-**Charging.** ``charge_rule=decoder`` (default): the decoder's rule for the variant (reserve
-test of Eq 6, charge to E_max, or under ``partial`` the decoder's lookahead charge), with the
-charger-slot rule of SPEC section 5. ``charge_rule=paper``: the paper's reserve rule with full
-charges even under ``partial``. ``charge_rule=dp`` (charging decisions per robot sequence from
-an exact per-robot DP with the other robots' bookings) needs ``easdst/decoder/charging_dp.py``
-(being written on another branch) and is refused until it is there.
+**Charging.** ``charge_rule=dp`` (default): moves are scored by the decoder, and every proposed
+solution (after ruin, recreate and local search) whose decoded schedule charges (or fails) is
+scored again with charging decisions from the exact per-robot DP
+(:mod:`easdst.decoder.charging_dp`, :class:`DpScorer`: each robot's sequence with the chargers'
+slots booked by the other robots); acceptance and the incumbent use the better of the two, and
+the result's schedule is the DP's when it is the better. ``charge_rule=decoder``: the decoder's
+rule alone (reserve test of Eq 6, charge to E_max, or under ``partial`` the decoder's lookahead
+charge) with the charger-slot rule of SPEC section 5. ``charge_rule=paper``: the paper's
+reserve rule with full charges even under ``partial``.
 
 **Wait repair** (``wait_repair``, on by default here, off in paper mode elsewhere): an order's
 last task waits for the previous order's completion instead of the particle being rejected.
@@ -71,11 +74,12 @@ from numba import njit
 from easdst.compiled import CompiledInstance
 from easdst.decoder import plan_execution, reference, to_result
 from easdst.decoder.batch import Workspace, decode_one, instance_arrays
+from easdst.decoder.charging_dp import RobotDP, RobotPlan, robot_events
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import ScheduleBug, SolverError
 from easdst.options import SolveOptions
-from easdst.result import History, Result
+from easdst.result import Execution, History, Result, RobotSchedule, Schedule, Variant
 from heuristics.base import coerce_param, spawn_seeds
 
 IG_DEFAULTS: dict[str, Any] = {
@@ -88,7 +92,7 @@ IG_DEFAULTS: dict[str, Any] = {
     "late_length": 50,
     "ls_rounds": 50,
     "wait_repair": True,
-    "charge_rule": "decoder",
+    "charge_rule": "dp",
     "safety_factor": 1.0,
 }
 ACCEPTANCE = {"constant": 0, "better": 1, "late": 2}
@@ -133,14 +137,7 @@ def parse_params(params: dict[str, Any]) -> IgParams:
         raise SolverError(
             f"unknown charge_rule {p.charge_rule!r}",
             field="params.charge_rule",
-            fix="use decoder or paper",
-        )
-    if p.charge_rule == "dp":
-        raise SolverError(
-            "charge_rule=dp needs the per-robot charging DP (easdst/decoder/charging_dp.py), "
-            "which is not on this branch yet",
-            field="params.charge_rule",
-            fix="use charge_rule=decoder or charge_rule=paper",
+            fix="use dp, decoder or paper",
         )
     if not 1 <= p.ruin_min <= p.ruin_max:
         raise SolverError(
@@ -161,12 +158,15 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     p = parse_params(dict(options.params or {}))
     variant = options.variant
     free = variant.sequence == "free"
-    partial = variant.charging == "partial" and p.charge_rule == "decoder" and variant.aware
+    partial = variant.charging == "partial" and p.charge_rule != "paper" and variant.aware
     flags = (bool(variant.aware), float(p.safety_factor), bool(p.wait_repair), bool(partial))
     iterations = p.iterations
     if not iterations and not p.evaluations and options.time_limit is None:
         iterations = DEFAULT_ITERATIONS
-    state = Search(compiled, flags, free)
+    scorer = None
+    if p.charge_rule == "dp" and variant.aware:
+        scorer = DpScorer(compiled, variant, p.wait_repair)
+    state = Search(compiled, flags, free, scorer)
     assign, order = _start(compiled, options, p, free)
     stats: dict[str, Any] = {
         "positions_decoded": 0,
@@ -179,6 +179,10 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         _run(state, p, iterations, options.time_limit, t0, stats, history)
         assign, order = state.best_assign.copy(), state.best_order.copy()
     counts = (int(state.count[0]), int(state.count[1]))
+    if scorer is not None:
+        stats["dp_calls"] = scorer.calls
+    if state.best_plans is not None:
+        return _dp_result(compiled, options, state.best_plans, assign, stats, history, counts, t0)
     return _result(compiled, options, flags, assign, order, stats, history, counts, t0)
 
 
@@ -227,8 +231,16 @@ def _order_of_schedule(warm: Result, m: int) -> np.ndarray:
 class Search:
     """The arrays of one run: current, backup and best solutions and the decoder's records."""
 
-    def __init__(self, ci: CompiledInstance, flags: tuple[bool, float, bool, bool], free: bool):
+    def __init__(
+        self,
+        ci: CompiledInstance,
+        flags: tuple[bool, float, bool, bool],
+        free: bool,
+        scorer: DpScorer | None = None,
+    ):
         self.ci = ci
+        self.scorer = scorer
+        self.best_plans: list[RobotPlan] | None = None
         self.inst = instance_arrays(ci)
         self.flags = flags
         self.free = free
@@ -258,14 +270,25 @@ class Search:
     def begin(
         self, assign: np.ndarray, order: np.ndarray, temperature: float, p: IgParams, seed: int
     ) -> None:
+        m = len(assign)
         self.assign[:] = assign
         self.order[:] = order
+        self.pos = np.empty(m, dtype=np.int64)
+        self.pos[self.order] = np.arange(m)
+        self.cand = np.empty(m + 1, dtype=np.int64)
+        self.removed = np.empty(max(m, 1), dtype=np.int64)
+        self.keep = (self.assign.copy(), self.order.copy(), self.cur.copy(), self.end.copy())
         self.late = np.zeros(p.late_length, dtype=np.float64)
         self.score[4] = temperature
         _begin(seed, self.assign, self.order, self.inst, self.flags, self.work, self.rec, self.cur,
                self.score, self.count, self.end, self.late)  # fmt: skip
         self.best_assign[:] = self.assign
         self.best_order[:] = self.order
+        if self.scorer is not None:
+            value, plans = self.scorer.score(self.assign, self.order, float(self.score[0]))
+            self.score[0] = self.score[2] = value
+            self.late[:] = value
+            self.best_plans = plans
 
     def chunk(self, p: IgParams, iterations: int, evaluations: int) -> None:
         """Run up to ``iterations`` iterations (and stop at ``evaluations`` decoder calls)."""
@@ -273,13 +296,140 @@ class Search:
             [p.ruin_min, p.ruin_max, ACCEPTANCE[p.acceptance], p.ls_rounds, int(self.free)],
             dtype=np.int64,
         )
-        _iterate(iterations, evaluations, settings, self.assign, self.order, self.inst,
-                 self.flags, self.work, self.rec, self.cur, self.score, self.count, self.end, self.late,
-                 self.near, self.best_assign, self.best_order)  # fmt: skip
+        if self.scorer is None:
+            _iterate(iterations, evaluations, settings, self.assign, self.order, self.pos,
+                     self.inst, self.flags, self.work, self.rec, self.cur, self.score,
+                     self.count, self.end, self.late, self.near, self.best_assign,
+                     self.best_order, self.cand, self.removed, *self.keep)  # fmt: skip
+            return
+        for _ in range(iterations):  # charging by the DP: accept on the DP's makespan
+            if evaluations and self.count[1] >= evaluations:
+                break
+            pen, sec = _propose(settings, self.assign, self.order, self.pos, self.inst,
+                                self.flags, self.work, self.rec, self.cur, self.count, self.end,
+                                self.near, self.cand, self.removed, *self.keep)  # fmt: skip
+            value, plans = pen, None
+            if self._charging_matters(pen):
+                value, plans = self.scorer.score(self.assign, self.order, pen)
+            code = _settle(settings[2], value, sec, self.assign, self.order, self.pos, self.rec,
+                           self.cur, self.score, self.count, self.end, self.late,
+                           self.best_assign, self.best_order, *self.keep)  # fmt: skip
+            if code == 2:
+                self.best_plans = plans
+
+    def _charging_matters(self, penalty: float) -> bool:
+        """The DP can only do better when the decoder charges or fails: with no charge the
+        decoder's timing (earliest starts, waits only for Eq 17) is the DP's."""
+        m = len(self.assign)
+        return bool((self.rec[2][:m] >= 0).any()) or penalty >= self.inst[16]
 
     @property
     def best_penalty(self) -> float:
         return float(self.score[2])
+
+
+class DpScorer:
+    """Charging by the per-robot exact DP (:mod:`easdst.decoder.charging_dp`) for one solution.
+
+    Each robot's charging decisions (before which tasks, how much under ``partial``) come from
+    :meth:`RobotDP.solve` on its task sequence, with the chargers' slots booked by the other
+    robots (SPEC section 5's earliest fit): robots are planned one after another, the longest
+    sequence first, each against the bookings made so far, then re-planned in turn against all
+    the others' bookings while that shortens one (a robot's new plan respects the others', so
+    no one gets worse). Deadlines are the DP's; the order sequence (Eq 17) couples robots:
+    with the wait repair, the last task of an order that completes too early gets a release
+    time (the previous order's completion minus its duration) and its robot is re-planned, at
+    most twice per order. The score is the better of this schedule and the decoder's.
+    """
+
+    def __init__(self, ci: CompiledInstance, variant: Variant, wait_repair: bool) -> None:
+        self.ci = ci
+        self.dp = RobotDP(ci, variant)
+        self.wait_repair = wait_repair
+        self.calls = 0
+
+    def score(
+        self, assign: np.ndarray, order: np.ndarray, decoder_value: float
+    ) -> tuple[float, list[RobotPlan] | None]:
+        """``(min(decoder value, DP makespan), the DP plans when they are the better)``."""
+        plans = self.plans(assign, order)
+        if plans is None:
+            return decoder_value, None
+        makespan = max((p.end for p in plans), default=0)
+        return (float(makespan), plans) if makespan < decoder_value else (decoder_value, None)
+
+    def plans(self, assign: np.ndarray, order: np.ndarray) -> list[RobotPlan] | None:
+        """A feasible schedule as one DP plan per robot, or None."""
+        ci = self.ci
+        seqs: list[list[int]] = [[] for _ in range(ci.n_robots)]
+        for o in order:
+            if assign[o] >= 0:
+                seqs[int(assign[o])].append(int(o))
+        release: list[list[int]] = [[0] * len(q) for q in seqs]
+        plans: list[RobotPlan | None] = [None] * ci.n_robots
+        for r in sorted(range(ci.n_robots), key=lambda r: -len(seqs[r])):
+            plans[r] = self._solve(r, seqs[r], plans, release[r])
+            if plans[r] is None:
+                return None
+        for _ in range(3):
+            if not self._improve(seqs, plans, release):
+                break
+        if ci.ordered_orders and not self._sequence(seqs, plans, release):
+            return None
+        return plans  # type: ignore[return-value]
+
+    def _bookings(self, plans: list[RobotPlan | None], skip: int) -> dict[int, list]:
+        out: dict[int, list[tuple[int, int]]] = {}
+        for r, plan in enumerate(plans):
+            if plan is None or r == skip:
+                continue
+            for c, start, end in plan.bookings(self.ci):
+                out.setdefault(c, []).append((start, end))
+        return out
+
+    def _solve(self, r: int, seq: list[int], plans: list, release: list[int]) -> RobotPlan | None:
+        self.calls += 1
+        return self.dp.solve(r, seq, bookings=self._bookings(plans, r), release=release)
+
+    def _improve(self, seqs: list[list[int]], plans: list, release: list[list[int]]) -> bool:
+        changed = False
+        for r in sorted(range(len(plans)), key=lambda r: -plans[r].end):
+            plan = self._solve(r, seqs[r], plans, release[r])
+            if plan is not None and plan.end < plans[r].end:
+                plans[r] = plan
+                changed = True
+        return changed
+
+    def _sequence(self, seqs: list[list[int]], plans: list, release: list[list[int]]) -> bool:
+        """Eq 17 by release times (wait repair); False when it cannot be met."""
+        ci = self.ci
+        for _ in range(2 * max(ci.n_orders, 1)):
+            end_of: dict[int, tuple[int, int, int]] = {}  # order -> (completion, robot, pos)
+            for r, plan in enumerate(plans):
+                for k, (task, start) in enumerate(zip(plan.tasks, plan.starts, strict=True)):
+                    m, end = int(ci.order_of[task]), start + int(ci.task_time[task])
+                    if m not in end_of or end > end_of[m][0]:
+                        end_of[m] = (end, r, k)
+            late = None
+            previous = None
+            for m in sorted(end_of):
+                if previous is not None and end_of[m][0] < end_of[previous][0]:
+                    late = (m, end_of[previous][0])
+                    break
+                previous = m
+            if late is None:
+                return True
+            if not self.wait_repair:
+                return False
+            m, floor = late
+            _, r, k = end_of[m]
+            task = plans[r].tasks[k]
+            release[r][k] = floor - int(ci.task_time[task])
+            plan = self._solve(r, seqs[r], plans, release[r])
+            if plan is None:
+                return False
+            plans[r] = plan
+        return False
 
 
 def _run(
@@ -376,6 +526,39 @@ def _result(
             f"({decoded.reason}; this is not a proof that the instance is infeasible)"
         )
     return result
+
+
+def _dp_result(
+    compiled: CompiledInstance,
+    options: SolveOptions,
+    plans: list[RobotPlan],
+    assign: np.ndarray,
+    stats: dict[str, Any],
+    history: History,
+    counts: tuple[int, int],
+    t0: float,
+) -> Result:
+    """The best solution's schedule as the DP planned it (the registry verifies it)."""
+    schedule = Schedule([RobotSchedule(p.robot, robot_events(compiled, p)) for p in plans])
+    makespan = schedule.makespan()
+    stats["assignment"] = assign.tolist()
+    stats["charging"] = "dp"
+    return Result(
+        solver="ig",
+        variant=options.variant,
+        status="feasible",
+        objective=int(makespan),
+        runtime_s=time.perf_counter() - t0,
+        seed=options.seed,
+        schedule=schedule,
+        stats=stats,
+        instance=compiled.name,
+        history=history,
+        trace=_improvements(history),
+        execution=Execution(planned_makespan=int(makespan), executed_makespan=int(makespan)),
+        iterations=counts[0],
+        evaluations=counts[1],
+    )
 
 
 def _improvements(history: History) -> list[tuple[float, float]]:
@@ -664,60 +847,69 @@ def _local_search(rounds, assign, order, pos, free, inst, flags, work, rec, cur,
 
 
 @njit(cache=True)
-def _iterate(iterations, max_evals, settings, assign, order, inst, flags, work, rec, cur, score,
-             count, end, late, near, best_assign, best_order):  # pragma: no cover  # fmt: skip
-    ruin_min, ruin_max, acceptance, ls_rounds, free = (
-        settings[0], settings[1], settings[2], settings[3], settings[4] == 1,
-    )  # fmt: skip
+def _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end, near, cand,
+             removed, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    """Ruin, recreate and local search from the current solution (kept in ``keep_*``)."""
+    ruin_min, ruin_max, ls_rounds, free = settings[0], settings[1], settings[3], settings[4] == 1
     m = assign.shape[0]
-    pos = np.empty(m, dtype=np.int64)
-    for k in range(m):
-        pos[order[k]] = k
-    cand = np.empty(m + 1, dtype=np.int64)
-    removed = np.empty(m, dtype=np.int64)
-    keep_assign = assign.copy()
-    keep_order = order.copy()
-    keep_cur = cur.copy()
-    keep_end = end.copy()
-    temperature = score[4]
+    keep_assign[:] = assign
+    keep_order[:] = order
+    keep_cur[:, :] = cur
+    keep_end[:] = end
+    count[4] = count[3]
+    d = min(m, ruin_min + np.random.randint(ruin_max - ruin_min + 1))
+    n = _ruin(d, np.random.randint(3), assign, near, end, removed)
+    for i in range(n):
+        _remove(removed[i], assign, order, pos, inst, flags, work, rec, cur, end, count)
+    pen, sec = _recreate(removed, n, np.random.randint(2) == 1, assign, order, pos, free,
+                         inst, flags, work, rec, cur, end, count, cand)  # fmt: skip
+    return _local_search(ls_rounds, assign, order, pos, free, inst, flags, work, rec,
+                         cur, end, count, cand, pen, sec)  # fmt: skip
+
+
+@njit(cache=True)
+def _settle(acceptance, pen, sec, assign, order, pos, rec, cur, score, count, end, late,
+            best_assign, best_order, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    """Accept the proposed solution (score ``pen, sec``) or go back to the kept one."""
+    cur_pen, cur_sec = score[0], score[1]
+    accept = not _better(cur_pen, cur_sec, pen, sec)  # not worse
+    if not accept:
+        if acceptance == 0:
+            accept = np.random.random() < np.exp(-(pen - cur_pen) / score[4])
+        elif acceptance == 2:
+            accept = pen <= late[count[0] % late.shape[0]]
+    code = 0
+    if accept:
+        code = 1
+        score[0], score[1] = pen, sec
+        if _better(pen, sec, score[2], score[3]):
+            code = 2
+            score[2], score[3] = pen, sec
+            best_assign[:] = assign
+            best_order[:] = order
+    else:
+        assign[:] = keep_assign
+        order[:] = keep_order
+        for k in range(order.shape[0]):
+            pos[order[k]] = k
+        cur[:, :] = keep_cur
+        rec[:, :] = keep_cur
+        end[:] = keep_end
+        count[3] = count[4]
+    if acceptance == 2:
+        late[count[0] % late.shape[0]] = score[0]
+    count[0] += 1
+    return code  # 0: rejected, 1: accepted, 2: accepted as the new best
+
+
+@njit(cache=True)
+def _iterate(iterations, max_evals, settings, assign, order, pos, inst, flags, work, rec, cur,
+             score, count, end, late, near, best_assign, best_order, cand, removed, keep_assign,
+             keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
     for _ in range(iterations):
         if max_evals > 0 and count[1] >= max_evals:
             break
-        keep_assign[:] = assign
-        keep_order[:] = order
-        keep_cur[:, :] = cur
-        keep_end[:] = end
-        keep_valid = count[3]
-        d = min(m, ruin_min + np.random.randint(ruin_max - ruin_min + 1))
-        n = _ruin(d, np.random.randint(3), assign, near, end, removed)
-        for i in range(n):
-            _remove(removed[i], assign, order, pos, inst, flags, work, rec, cur, end, count)
-        pen, sec = _recreate(removed, n, np.random.randint(2) == 1, assign, order, pos, free,
-                             inst, flags, work, rec, cur, end, count, cand)  # fmt: skip
-        pen, sec = _local_search(ls_rounds, assign, order, pos, free, inst, flags, work, rec,
-                                 cur, end, count, cand, pen, sec)  # fmt: skip
-        cur_pen, cur_sec = score[0], score[1]
-        accept = not _better(cur_pen, cur_sec, pen, sec)  # not worse
-        if not accept:
-            if acceptance == 0:
-                accept = np.random.random() < np.exp(-(pen - cur_pen) / temperature)
-            elif acceptance == 2:
-                accept = pen <= late[count[0] % late.shape[0]]
-        if accept:
-            score[0], score[1] = pen, sec
-            if _better(pen, sec, score[2], score[3]):
-                score[2], score[3] = pen, sec
-                best_assign[:] = assign
-                best_order[:] = order
-        else:
-            assign[:] = keep_assign
-            order[:] = keep_order
-            for k in range(m):
-                pos[order[k]] = k
-            cur[:, :] = keep_cur
-            rec[:, :] = keep_cur
-            end[:] = keep_end
-            count[3] = keep_valid
-        if acceptance == 2:
-            late[count[0] % late.shape[0]] = score[0]
-        count[0] += 1
+        pen, sec = _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end,
+                            near, cand, removed, keep_assign, keep_order, keep_cur, keep_end)  # fmt: skip
+        _settle(settings[2], pen, sec, assign, order, pos, rec, cur, score, count, end, late,
+                best_assign, best_order, keep_assign, keep_order, keep_cur, keep_end)  # fmt: skip

@@ -71,12 +71,12 @@ def test_ig_starts_from_a_warm_start_and_keeps_it_at_zero_iterations():
     assert again.objective <= warm.objective
 
 
-def test_ig_refuses_unknown_parameters_and_the_missing_charging_dp():
+def test_ig_refuses_unknown_parameters_and_values():
     ci = synthetic(0)
     with pytest.raises(SolverError, match="unknown ig parameter"):
         solve(ci, "ig", params={"popsize": 3})
-    with pytest.raises(SolverError, match="charging DP"):
-        solve(ci, "ig", params={"charge_rule": "dp"})
+    with pytest.raises(SolverError, match="charge_rule"):
+        solve(ci, "ig", params={"charge_rule": "exact"})
     with pytest.raises(SolverError, match="acceptance"):
         solve(ci, "ig", params={"acceptance": "greedy"})
 

@@ -1,0 +1,459 @@
+"""Equal-budget comparison of ``ig`` with APSO, PSO, GA and hinted CP-SAT (issue 14).
+
+Protocol (the full one is the default; ``--quick`` and the size flags shrink it):
+
+* **Instances**: Scenario A (``paper-a``, M = 20, 40, 60, 80), Scenario B (``paper-b``,
+  N = 6, 10, 16), three generator seeds per size, and the validation case.
+* **Budgets**: the same single-thread wall time per run (``--seconds``, default 1 3 10) and,
+  separately, the same number of decoder calls (``--decodes``, default 1e5 1e6; CP-SAT has no
+  decodes and is left out there). ``NUMBA_NUM_THREADS=1`` and CP-SAT ``workers=1``.
+* **Methods**: ``ig``; APSO, PSO, GA at paper settings (stall rule of 15, random start: they
+  usually stop long before the budget, which is the point) and with the stall rule off and the
+  greedy seed (``-tuned``, iterations unbounded, the budget stops them); CP-SAT hinted with
+  greedy dispatch and with ``ig``'s schedule of the same run index and budget (one run per
+  point: it is deterministic up to timing). Greedy dispatch is run once per instance.
+* **Runs**: ``--runs`` per point (default 10), seeds from :func:`heuristics.base.spawn_seeds`.
+* **Metrics**: ORE / ARE / WRE (SPEC section 7) against the best known objective (the best of
+  every run of this benchmark); gap of the best known to the best certified bound (the largest
+  CP-SAT bound of the runs); mean relative difference to greedy; a Wilcoxon signed-rank test
+  (scipy, two-sided) of ``ig``'s per-instance mean against each other method's, over the
+  instances; anytime curves (best so far / best known - 1, mean over runs, per scenario).
+* **Free sequences** (``--free-check``): APSO, PSO, GA with ``--sequence free`` at paper
+  settings on every Scenario A and B instance, next to greedy's status.
+
+Every schedule is verified (:func:`easdst.solvers.solve`). Output in ``--out``: ``runs.csv``
+(one row per run, with its incumbent trace), ``summary.md`` (tables, tests, the must-show
+checks), ``anytime.png``, ``free-sequences.csv``, and ``command.txt``.
+
+Full protocol (about 7 CPU-hours on one core)::
+
+    NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py --out results/equal-time-full --free-check
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from easdst.compile import compile_instance  # noqa: E402
+from easdst.compiled import CompiledInstance  # noqa: E402
+from easdst.generate import generate  # noqa: E402
+from easdst.result import Result, Variant  # noqa: E402
+from easdst.solvers import solve  # noqa: E402
+from heuristics.base import spawn_seeds  # noqa: E402
+
+HEURISTICS = ("apso", "pso", "ga")
+TUNED = {"stall": 0, "seed_greedy": True, "iterations": 10**9}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One benchmark instance."""
+
+    scenario: str  # A, B or V
+    size: int  # M for A, N for B, 50 for V
+    seed: int
+    compiled: CompiledInstance
+
+    @property
+    def name(self) -> str:
+        return f"{self.scenario}-{self.size}-s{self.seed}"
+
+
+def cases(a_sizes: list[int], b_sizes: list[int], seeds: int, validation: bool) -> list[Case]:
+    out = []
+    for m in a_sizes:
+        for s in range(seeds):
+            out.append(Case("A", m, s, compile_instance(generate("paper-a", tasks=m, seed=s))))
+    for n in b_sizes:
+        for s in range(seeds):
+            out.append(Case("B", n, s, compile_instance(generate("paper-b", robots=n, seed=s))))
+    if validation:
+        out.append(Case("V", 50, 0, compile_instance(generate("paper-validation"))))
+    return out
+
+
+# --------------------------------------------------------------------------- one run
+def run_heuristic(
+    case: Case, method: str, budget: tuple[str, float], seed: int, warm: Result | None = None
+) -> Result:
+    """One run of ``method`` under a wall-time or decode budget."""
+    kind, value = budget
+    name = method.split("-")[0]
+    params: dict[str, Any] = {}
+    time_limit: float | None = None
+    if name in HEURISTICS:
+        if method.endswith("-tuned"):
+            params.update(TUNED)
+        if kind == "decodes":
+            # one iteration evaluates the population (100): the same number of decoder calls
+            params["iterations"] = max(1, int(value) // 100)
+        else:
+            time_limit = value
+    elif name == "ig":
+        if kind == "decodes":
+            params["evaluations"] = int(value)
+        else:
+            time_limit = value
+    elif name == "cpsat":
+        time_limit = value
+    return solve(
+        case.compiled, name, Variant(), time_limit=time_limit, seed=seed, params=params,
+        warm_start=warm, workers=1,
+    )  # fmt: skip
+
+
+def row_of(case: Case, method: str, budget: tuple[str, float], run: int, res: Result) -> dict:
+    trace = []  # the improving incumbents only (a population search logs every iteration)
+    for t, v in res.trace or []:
+        if not trace or v < trace[-1][1]:
+            trace.append((t, v))
+    return {
+        "instance": case.name,
+        "scenario": case.scenario,
+        "size": case.size,
+        "gen_seed": case.seed,
+        "method": method,
+        "budget_kind": budget[0],
+        "budget": budget[1],
+        "run": run,
+        "status": res.status,
+        "objective": res.objective if res.objective is not None else "",
+        "bound": res.bound if res.bound is not None else "",
+        "runtime_s": round(res.runtime_s, 3),
+        "evaluations": res.evaluations if res.evaluations is not None else "",
+        "iterations": res.iterations if res.iterations is not None else "",
+        "trace": json.dumps([[round(t, 3), v] for t, v in trace]),
+    }
+
+
+def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
+    rows: list[dict] = []
+    budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
+    all_cases = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
+    methods = ["ig"] + list(HEURISTICS) + [f"{h}-tuned" for h in HEURISTICS]
+    seeds = spawn_seeds(2026, args.runs)
+    t_start = time.perf_counter()
+    for ci, case in enumerate(all_cases):
+        greedy = solve(case.compiled, "greedy")
+        rows.append(row_of(case, "greedy", ("seconds", 0.0), 0, greedy))
+        for budget in budgets:
+            ig_runs = []
+            for method in methods:
+                for k in range(args.runs):
+                    res = run_heuristic(case, method, budget, seeds[k])
+                    rows.append(row_of(case, method, budget, k, res))
+                    if method == "ig":
+                        ig_runs.append(res)
+            if budget[0] == "seconds" and not args.no_cpsat:
+                for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
+                    res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
+                    rows.append(row_of(case, method, budget, 0, res))
+        _write_csv(out / "runs.csv", rows)
+        done = time.perf_counter() - t_start
+        print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {done / 60:.1f} min", flush=True)
+    return rows
+
+
+def free_check(args: argparse.Namespace) -> list[dict]:
+    """APSO, PSO, GA with --sequence free at paper settings on every Scenario A / B case."""
+    rows = []
+    for case in cases(args.a_sizes, args.b_sizes, args.seeds, False):
+        greedy = solve(case.compiled, "greedy")
+        for h in HEURISTICS:
+            res = solve(case.compiled, h, Variant(sequence="free"), seed=0)
+            rows.append(
+                {
+                    "instance": case.name,
+                    "greedy": greedy.status,
+                    "method": h,
+                    "status": res.status,
+                    "objective": res.objective if res.objective is not None else "",
+                    "greedy_objective": greedy.objective,
+                }
+            )
+    return rows
+
+
+# --------------------------------------------------------------------------- analysis
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    if not rows:
+        return
+    keys = list(rows[0])
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def _num(x: Any) -> float | None:
+    return None if x in ("", None) else float(x)
+
+
+def analyse(rows: list[dict], out: Path, command: str, wall_min: float, load: str) -> str:
+    from scipy.stats import wilcoxon
+
+    inst = sorted({r["instance"] for r in rows}, key=_instance_key)
+    best_known = {
+        i: min(
+            _num(r["objective"])
+            for r in rows
+            if r["instance"] == i and _num(r["objective"]) is not None
+        )
+        for i in inst
+    }
+    bound = {
+        i: max(
+            (_num(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])),
+            default=None,
+        )
+        for i in inst
+    }
+    greedy = {r["instance"]: _num(r["objective"]) for r in rows if r["method"] == "greedy"}
+    lines = [
+        "# Equal-budget comparison (issue 14)",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Wall time {wall_min:.1f} min; load average at the start / end: {load}. "
+        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}. "
+        "Time budgets are wall-clock on a shared 2-core machine: under load each run got less "
+        "than one core, alike for every method.",
+        "",
+        "Reference = best known objective over every run of this benchmark; bound = largest "
+        "CP-SAT bound of its runs. ORE/ARE/WRE in % (SPEC section 7); 'vs greedy' = mean "
+        "relative difference of the method's runs to greedy dispatch; 'feas' = runs with a "
+        "feasible schedule / runs.",
+        "",
+        "## Instances",
+        "",
+        "| instance | greedy | best known | bound | gap of best known to bound % |",
+        "|---|---|---|---|---|",
+    ]
+    for i in inst:
+        b = bound[i]
+        gap = "" if b is None else f"{100 * (best_known[i] - b) / best_known[i]:.1f}"
+        lines.append(f"| {i} | {greedy.get(i)} | {best_known[i]:.0f} | {b or '-'} | {gap} |")
+    budgets = sorted(
+        {(r["budget_kind"], float(r["budget"])) for r in rows if r["method"] != "greedy"}
+    )
+    for kind, value in budgets:
+        sel = [r for r in rows if r["budget_kind"] == kind and float(r["budget"]) == value]
+        methods = sorted({r["method"] for r in sel}, key=_method_key)
+        label = f"{value:g} s per run" if kind == "seconds" else f"{value:.0e} decodes per run"
+        lines += ["", f"## {label}", ""]
+        lines += _error_table(sel, methods, inst, best_known, greedy)
+        lines += ["", f"Wilcoxon signed-rank, ig against each method over instances ({label}):", ""]
+        lines += _wilcoxon_table(sel, methods, inst, wilcoxon)
+    lines += ["", "## Must-show checks (issue 14)", ""] + _checks(rows, inst, greedy)
+    _anytime_plot(rows, best_known, out / "anytime.png")
+    lines += ["", "![anytime curves](anytime.png)", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _instance_key(name: str) -> tuple[str, int, str]:
+    s, size, seed = name.split("-")
+    return s, int(size), seed
+
+
+def _method_key(m: str) -> tuple[int, str]:
+    order = ["ig", "apso", "pso", "ga", "apso-tuned", "pso-tuned", "ga-tuned", "cpsat-greedy"]
+    return (order.index(m) if m in order else len(order), m)
+
+
+def _per_instance(sel: list[dict], method: str, inst: list[str]) -> dict[str, list[float]]:
+    out: dict[str, list[float]] = {i: [] for i in inst}
+    for r in sel:
+        if r["method"] == method and _num(r["objective"]) is not None:
+            out[r["instance"]].append(float(r["objective"]))
+    return out
+
+
+def _error_table(sel, methods, inst, best_known, greedy) -> list[str]:
+    lines = [
+        "| method | ORE % | ARE % | WRE % | vs greedy % | feas | mean runtime s | mean decodes |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for m in methods:
+        ore, are, wre, vsg = [], [], [], []
+        runs = [r for r in sel if r["method"] == m]
+        feas = sum(1 for r in runs if _num(r["objective"]) is not None)
+        for i, vals in _per_instance(sel, m, inst).items():
+            if not vals:
+                continue
+            ref = best_known[i]
+            ore.append(100 * (min(vals) - ref) / ref)
+            are.append(100 * (np.mean(vals) - ref) / ref)
+            wre.append(100 * (max(vals) - ref) / ref)
+            if greedy.get(i):
+                vsg.append(100 * (np.mean(vals) - greedy[i]) / greedy[i])
+        rt = np.mean([float(r["runtime_s"]) for r in runs]) if runs else float("nan")
+        ev = [float(r["evaluations"]) for r in runs if _num(r["evaluations"]) is not None]
+        lines.append(
+            f"| {m} | {np.mean(ore):.2f} | {np.mean(are):.2f} | {np.mean(wre):.2f} | "
+            f"{np.mean(vsg):+.2f} | {feas}/{len(runs)} | {rt:.2f} | "
+            f"{np.mean(ev) if ev else float('nan'):.3g} |"
+        )
+    return lines
+
+
+def _wilcoxon_table(sel, methods, inst, wilcoxon) -> list[str]:
+    lines = [
+        "| ig vs | instances | ig better | median diff % | W | p |",
+        "|---|---|---|---|---|---|",
+    ]
+    ig = _per_instance(sel, "ig", inst)
+    for m in methods:
+        if m == "ig":
+            continue
+        other = _per_instance(sel, m, inst)
+        pairs = [(np.mean(ig[i]), np.mean(other[i])) for i in inst if ig[i] and other[i]]
+        if not pairs:
+            continue
+        a, b = np.array(pairs).T
+        diff = 100 * (a - b) / b
+        better = int((a < b).sum())
+        if np.all(diff == 0):
+            w, p = float("nan"), 1.0
+        else:
+            test = wilcoxon(a, b)
+            w, p = float(test.statistic), float(test.pvalue)
+        lines.append(
+            f"| {m} | {len(pairs)} | {better} | {np.median(diff):+.2f} | {w:.1f} | {p:.2g} |"
+        )
+    return lines
+
+
+def _checks(rows, inst, greedy) -> list[str]:
+    lines = []
+    at3 = [r for r in rows if r["budget_kind"] == "seconds" and float(r["budget"]) == 3.0]
+    if not at3:
+        return ["No 3 s budget in this run: the checks need it."]
+    ig = _per_instance(at3, "ig", inst)
+    sizes = sorted({int(i.split("-")[1]) for i in inst if i.startswith("B-")})
+    lines.append("At 3 s per run, ig's mean against greedy per Scenario B size (target <= -8 %):")
+    lines.append("")
+    for n in sizes:
+        rel = [
+            100 * (np.mean(ig[i]) - greedy[i]) / greedy[i]
+            for i in inst
+            if i.startswith(f"B-{n}-") and ig[i]
+        ]
+        verdict = "met" if rel and max(rel) <= -8.0 else "NOT met"
+        lines.append(f"- N = {n}: {', '.join(f'{x:+.2f} %' for x in rel)} -> {verdict} (each seed)")
+    lines += ["", "At 3 s per run, ig's mean below every APSO/PSO/GA run on every instance:", ""]
+    bad = []
+    for i in inst:
+        if not ig[i]:
+            bad.append(f"{i} (no ig run)")
+            continue
+        others = [
+            float(r["objective"])
+            for r in at3
+            if r["instance"] == i
+            and r["method"].split("-")[0] in HEURISTICS
+            and _num(r["objective"]) is not None
+        ]
+        if others and np.mean(ig[i]) >= min(others):
+            bad.append(f"{i} (ig mean {np.mean(ig[i]):.0f}, best other run {min(others):.0f})")
+    lines.append("- met on every instance" if not bad else "- NOT met on: " + "; ".join(bad))
+    return lines
+
+
+def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    timed = [r for r in rows if r["budget_kind"] == "seconds" and r["method"] != "greedy"]
+    if not timed:
+        return
+    top = max(float(r["budget"]) for r in timed)
+    timed = [r for r in timed if float(r["budget"]) == top]
+    grid = np.linspace(0.0, top, 60)
+    scenarios = sorted({r["scenario"] for r in timed})
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), squeeze=False)
+    for ax, sc in zip(axes[0], scenarios, strict=True):
+        for m in sorted({r["method"] for r in timed}, key=_method_key):
+            curves = []
+            for r in timed:
+                if r["scenario"] != sc or r["method"] != m:
+                    continue
+                trace = json.loads(r["trace"])
+                if not trace:
+                    continue
+                ref = best_known[r["instance"]]
+                y = np.full(len(grid), np.nan)
+                for t, v in trace:
+                    y[grid >= t] = 100 * (v - ref) / ref
+                curves.append(y)
+            if curves:
+                ax.plot(grid, np.nanmean(np.array(curves), axis=0), label=m, lw=1.2)
+        ax.set_title(f"Scenario {sc}" if sc != "V" else "validation case")
+        ax.set_xlabel("seconds")
+        ax.set_ylabel("% above best known")
+        ax.set_ylim(bottom=-0.5)
+        ax.grid(alpha=0.3)
+    axes[0][-1].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", type=Path, default=Path("results/equal-time"))
+    p.add_argument("--seconds", type=float, nargs="*", default=[1.0, 3.0, 10.0])
+    p.add_argument("--decodes", type=float, nargs="*", default=[1e5, 1e6])
+    p.add_argument("--runs", type=int, default=10)
+    p.add_argument("--seeds", type=int, default=3, help="generator seeds per size")
+    p.add_argument("--a-sizes", type=int, nargs="*", default=[20, 40, 60, 80])
+    p.add_argument("--b-sizes", type=int, nargs="*", default=[6, 10, 16])
+    p.add_argument("--no-validation", action="store_true")
+    p.add_argument("--no-cpsat", action="store_true")
+    p.add_argument("--free-check", action="store_true", help="also the free-sequence table")
+    p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
+    p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
+    args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    command = "NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py " + " ".join(
+        argv if argv is not None else sys.argv[1:]
+    )
+    load0 = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    t0 = time.perf_counter()
+    if args.free_only:
+        _write_csv(args.out / "free-sequences.csv", free_check(args))
+        (args.out / "command.txt").write_text(command + "\n")
+        print(f"free-sequence check: {(time.perf_counter() - t0) / 60:.1f} min, load {load0}")
+        return
+    if args.analyse_only:
+        with (args.out / "runs.csv").open() as fh:
+            rows = list(csv.DictReader(fh))
+    else:
+        rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
+        if args.free_check:
+            _write_csv(args.out / "free-sequences.csv", free_check(args))
+    wall = (time.perf_counter() - t0) / 60
+    load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    (args.out / "command.txt").write_text(command + "\n")
+    (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load))
+    print((args.out / "summary.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
