@@ -415,6 +415,57 @@ def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) ->
     plt.close(fig)
 
 
+ACCEPTANCE_RULES = {
+    "constant T=0.5": {"acceptance": "constant", "temperature": 0.5},
+    "constant T=2": {"acceptance": "constant", "temperature": 2.0},
+    "better": {"acceptance": "better"},
+    "late L=50": {"acceptance": "late", "late_length": 50},
+}
+
+
+def tune(args: argparse.Namespace) -> str:
+    """ig's acceptance rules at the same decode budget (load-independent), per instance."""
+    budget = int(args.decodes[0]) if args.decodes else 300_000
+    chosen = cases(args.a_sizes, args.b_sizes, 1, not args.no_validation)
+    seeds = spawn_seeds(7, args.runs)
+    lines = [
+        f"# ig acceptance rules, {budget:.0e} decodes per run, {args.runs} runs, generator seed 0",
+        "",
+        "| instance | " + " | ".join(ACCEPTANCE_RULES) + " |",
+        "|---|" + "---|" * len(ACCEPTANCE_RULES),
+    ]
+    means: dict[str, list[float]] = {k: [] for k in ACCEPTANCE_RULES}
+    for case in chosen:
+        row = []
+        for name, params in ACCEPTANCE_RULES.items():
+            vals = [
+                solve(
+                    case.compiled, "ig", seed=s, params={**params, "evaluations": budget}
+                ).objective
+                for s in seeds
+            ]
+            mean = float(np.mean([v for v in vals if v is not None]))
+            means[name].append(mean)
+            row.append(f"{mean:.0f}")
+        lines.append(f"| {case.name} | " + " | ".join(row) + " |")
+    best = {
+        k: np.mean(
+            [
+                v / min(col)
+                for v, col in zip(means[k], zip(*means.values(), strict=True), strict=True)
+            ]
+        )
+        for k in means
+    }
+    lines += [
+        "| mean ratio to the best rule | "
+        + " | ".join(f"{best[k]:.4f}" for k in ACCEPTANCE_RULES)
+        + " |",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/equal-time"))
@@ -429,6 +480,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--free-check", action="store_true", help="also the free-sequence table")
     p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
     p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
+    p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     command = "NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py " + " ".join(
@@ -436,6 +488,14 @@ def main(argv: list[str] | None = None) -> None:
     )
     load0 = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     t0 = time.perf_counter()
+    if args.tune:
+        text = tune(args)
+        (args.out / "tune-acceptance.md").write_text(
+            text + f"\nCommand: `{command}`; {(time.perf_counter() - t0) / 60:.1f} min, "
+            f"load at start {load0}\n"
+        )
+        print(text)
+        return
     if args.free_only:
         _write_csv(args.out / "free-sequences.csv", free_check(args))
         (args.out / "command.txt").write_text(command + "\n")

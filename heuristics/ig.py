@@ -49,7 +49,10 @@ last task waits for the previous order's completion instead of the particle bein
 ``T = temperature * mean task time / 10``, worse solutions accepted with probability
 ``exp(-(new - current) / T)``), ``better`` (accept only if not worse), ``late`` (late acceptance
 hill climbing over ``late_length`` iterations). The default was chosen by measurement
-(``benchmarks/equal_time.py --tune``; numbers in the benchmark's README).
+(``benchmarks/equal_time.py --tune``, ``results/equal-time/tune-acceptance.md``: 3e5 decodes,
+3 runs, Scenario A M = 40, 80, Scenario B N = 6, 16 and the validation case): the mean ratio to
+the best rule per instance was 1.0010 for constant T = 0.5, 1.0011 for better, 1.0031 for
+constant T = 2 and for late acceptance (L = 50). The rules are within 0.3 % of each other.
 
 **Budget**: ``options.time_limit`` seconds of wall time, ``params["evaluations"]`` decoder calls
 (each resumed decode counts as one), or ``params["iterations"]``; whichever ends first. Without
@@ -57,9 +60,9 @@ any, 1,000 iterations. **Start**: greedy dispatch (:func:`easdst.decoder.greedy.
 with the same wait repair), or ``options.warm_start``'s assignment (and, under ``free``, its
 per-robot task order) when it is complete.
 
-The alns package (Ropke & Pisinger's outer loop in Python) is not used: this loop's iterations
-take tens of microseconds at M = 20, so a Python outer loop would cost far more than the 5 %
-the issue allows; the whole loop is compiled instead.
+The alns package (Ropke & Pisinger's outer loop in Python) is not used and its overhead was not
+measured: the whole loop is compiled, so there is no per-iteration Python cost to compare with
+(with ``charge_rule=dp`` the DP scoring runs in Python once per proposal that charges).
 """
 
 from __future__ import annotations

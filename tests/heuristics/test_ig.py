@@ -129,24 +129,27 @@ def small_cases():
 
 
 @pytest.mark.slow
-def test_ig_reaches_the_decoder_space_optimum_with_waits_in_95_percent_of_runs(small_cases):
+def test_ig_on_the_decoder_reaches_the_decoder_space_optimum_in_95_percent_of_runs(small_cases):
     hits = runs = 0
+    params = {**BUDGET, "charge_rule": "decoder"}
     for ci, _ in small_cases:
         best = solve(ci, "brute", params={"wait_repair": True}).objective
         for seed in range(3):
             runs += 1
-            hits += solve(ci, "ig", seed=seed, params=BUDGET).objective == best
+            hits += solve(ci, "ig", seed=seed, params=params).objective == best
     assert hits >= 0.95 * runs, f"{hits} of {runs}"
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="charging decisions need the per-robot charging DP (easdst/decoder/charging_dp.py, "
-    "not on this branch): with the decoder's reserve rule ig reaches the proven optimum in 90 "
-    "of 108 runs (83 %), missing only instances where charging is binding",
+    reason="measured 102 of 108 runs (94.4 %) with charging by the DP (the decoder's rule: 90 "
+    "of 108): two short-battery instances where the decoder-guided search does not visit the "
+    "optimal assignment within 5,000 evaluations",
 )
-def test_ig_reaches_the_proven_fixed_sequence_optimum_in_95_percent_of_runs(small_cases):
+def test_ig_with_dp_charging_reaches_the_proven_fixed_sequence_optimum_in_95_percent_of_runs(
+    small_cases,
+):
     hits = runs = 0
     for ci, optimum in small_cases:
         for seed in range(3):

@@ -109,3 +109,29 @@ def test_simulate_prints_success_rate_and_table_1(instance_file, tmp_path, capsy
 
 def test_check_on_a_missing_solution_file_is_a_user_error(instance_file, tmp_path):
     assert _run(["check", str(instance_file), str(tmp_path / "none.json")]) == 2
+
+
+def test_solve_param_sets_heuristic_settings_and_refuses_a_malformed_pair(
+    instance_file, tmp_path, capsys
+):
+    out = tmp_path / "ga.json"
+    argv = ["solve", str(instance_file), "--solver", "ga", "-o", str(out)]
+    assert _run([*argv, "--param", "stall=0", "--param", "seed_greedy=true",
+                 "--param", "iterations=7", "--param", "mutation=0.05"]) == 0  # fmt: skip
+    result = Result.load(out)
+    assert result.iterations == 7 and result.stats["stall"] == 0
+    assert result.stats["seed_greedy"] is True and result.stats["mutation"] == 0.05
+    capsys.readouterr()
+    assert _run([*argv, "--param", "stall"]) == 2
+    printed = capsys.readouterr()
+    assert "KEY=VALUE" in printed.err + printed.out
+    assert _run([*argv, "--param", "mutaton=0.1"]) == 2  # a typo is refused, not ignored
+
+
+def test_solve_ig_with_a_paper_charge_rule(instance_file, tmp_path):
+    out = tmp_path / "ig.json"
+    argv = ["solve", str(instance_file), "--solver", "ig", "-o", str(out)]
+    assert _run([*argv, "--param", "evaluations=500", "--param", "charge_rule=paper"]) == 0
+    result = Result.load(out)
+    assert result.status == "feasible" and result.verified
+    assert result.stats["charge_rule"] == "paper"
