@@ -394,22 +394,36 @@ def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) ->
             for r in timed:
                 if r["scenario"] != sc or r["method"] != m:
                     continue
-                trace = json.loads(r["trace"])
+                ref = best_known[r["instance"]]
+                # feasible incumbents only: an infeasible one is a penalty, not a makespan
+                trace = [(t, v) for t, v in json.loads(r["trace"]) if v < 3 * ref]
                 if not trace:
                     continue
-                ref = best_known[r["instance"]]
                 y = np.full(len(grid), np.nan)
                 for t, v in trace:
                     y[grid >= t] = 100 * (v - ref) / ref
                 curves.append(y)
             if curves:
-                ax.plot(grid, np.nanmean(np.array(curves), axis=0), label=m, lw=1.2)
-        ax.set_title(f"Scenario {sc}" if sc != "V" else "validation case")
+                with np.errstate(all="ignore"):
+                    import warnings
+
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore", RuntimeWarning)
+                        mean = np.nanmean(np.array(curves), axis=0)
+                ax.plot(grid, mean, label=m, lw=1.2, color=f"C{_method_key(m)[0]}")
+        ax.set_title(
+            (f"Scenario {sc}" if sc != "V" else "validation case") + f", {top:g} s per run",
+            fontsize=9,
+        )
         ax.set_xlabel("seconds")
         ax.set_ylabel("% above best known")
         ax.set_ylim(bottom=-0.5)
         ax.grid(alpha=0.3)
-    axes[0][-1].legend(fontsize=6)
+    handles = {}
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+    axes[0][-1].legend(handles.values(), handles.keys(), fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -504,6 +518,15 @@ def main(argv: list[str] | None = None) -> None:
     if args.analyse_only:
         with (args.out / "runs.csv").open() as fh:
             rows = list(csv.DictReader(fh))
+        # keep the command, wall time and load of the run that made runs.csv
+        old = (args.out / "summary.md").read_text().splitlines()
+        command = next(x for x in old if x.startswith("Command: "))[10:-1]
+        wall_line = next(x for x in old if x.startswith("Wall time "))
+        wall = float(wall_line.split()[2])
+        load = wall_line.split("start / end: ")[1].split(". ")[0]
+        (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load))
+        print((args.out / "summary.md").read_text())
+        return
     else:
         rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
         if args.free_check:
