@@ -15,7 +15,8 @@ Conventions:
   reference"), so GA's ORE is 0 by construction.
 * The **population group** of a run is ``S=<population>`` when its parameters name one, else
   ``all``; Tables 2 and 3 of the source are the groups S=100 and S=1000.
-* Runs without a feasible schedule (status infeasible, time limit without incumbent, error)
+* Runs without a feasible schedule (status no_solution or infeasible, time limit without
+  incumbent, error)
   are counted in ``no_schedule`` / ``errors`` and never scored.
 """
 

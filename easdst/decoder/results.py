@@ -6,13 +6,11 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.reference import Decoded
-from easdst.result import STATUSES, Execution, History, Result, Variant
+from easdst.result import Execution, History, Result, Variant
 
 #: SPEC section 6: a solver that found no schedule without a proof of infeasibility (every
-#: heuristic, brute force over the decoder) says ``no_solution``. It falls back to
-#: ``infeasible`` only while :data:`easdst.result.STATUSES` (owned by the Result module) does
-#: not list it yet.
-NO_SOLUTION = "no_solution" if "no_solution" in STATUSES else "infeasible"
+#: heuristic, brute force over the decoder) says ``no_solution``.
+NO_SOLUTION = "no_solution"
 
 
 def to_result(

@@ -169,7 +169,7 @@ def test_to_result_reports_feasible_and_no_solution_without_proof():
     tiny = ci.replace(e_max=np.full(2, 10), e0=np.full(2, 10))
     bad = to_result(tiny, decode(tiny, np.zeros(5, dtype=int)), "test", Variant())
     assert bad.status == NO_SOLUTION and bad.schedule is None and bad.message
-    assert NO_SOLUTION in ("no_solution", "infeasible")  # "infeasible" only until STATUSES has it
+    assert NO_SOLUTION == "no_solution"
 
 
 def test_decoder_rejects_particles_of_the_wrong_shape_or_robot():
