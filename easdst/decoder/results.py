@@ -8,6 +8,10 @@ from easdst.compiled import CompiledInstance
 from easdst.decoder.reference import Decoded
 from easdst.result import Execution, History, Result, Variant
 
+#: SPEC section 6: a solver that found no schedule without a proof of infeasibility (every
+#: heuristic, brute force over the decoder) says ``no_solution``.
+NO_SOLUTION = "no_solution"
+
 
 def to_result(
     compiled: CompiledInstance,
@@ -29,9 +33,9 @@ def to_result(
     """A Result for a decoded particle.
 
     Feasible: status ``feasible`` (or ``status`` when given, e.g. ``optimal`` for brute force),
-    objective = makespan, the schedule attached. Infeasible: status ``infeasible``, no objective
-    and no schedule (heuristics report only feasible results, SPEC section 5), the decoder's
-    reason as the message.
+    objective = makespan, the schedule attached. Infeasible: status :data:`NO_SOLUTION` (a
+    particle that does not decode is no proof), no objective and no schedule (heuristics report
+    only feasible results, SPEC section 5), the decoder's reason as the message.
     """
     if decoded.feasible:
         result = Result(
@@ -51,7 +55,7 @@ def to_result(
         result = Result(
             solver=solver,
             variant=variant,
-            status="infeasible",
+            status=status if status in ("time_limit", "error") else NO_SOLUTION,
             runtime_s=runtime_s,
             seed=seed,
             bound=bound,

@@ -83,6 +83,6 @@ def test_shipped_fixed_full_optimum_is_at_most_the_decoder_space_optimum(stem: s
     optimum = record["variants"]["fixed/full/EA"]["optimum"]
     brute = solve(ci, "brute", VARIANTS["fixed/full/EA"])
     if brute.objective is None:  # no particle is feasible: the decoder space is empty
-        assert brute.status == "infeasible"
+        assert brute.status == "no_solution"  # no proof: the decoder space is not the problem
         return
     assert optimum is not None and optimum <= brute.objective

@@ -1,0 +1,918 @@
+"""Iterated greedy (``ig``): ruin and recreate with local search on per-robot task sequences.
+
+Registry name ``ig``. The method of Ruiz & Stutzle (EJOR 2007, 2008) and Fanjul-Peyro & Ruiz
+(EJOR 2010) for scheduling on unrelated parallel machines, here on the decoder of SPEC section 5
+(:func:`easdst.decoder.batch.decode_one`, compiled with Numba). A solution is the robot of each
+task plus, under ``sequence=free``, a decode order (a robot's sequence is its tasks in that
+order); under ``sequence=fixed`` the order is the global task order and only robots change.
+
+One iteration (all of it compiled; the Python face only checks the budget between chunks):
+
+1. **Ruin** ``d ~ U{ruin_min .. ruin_max}`` tasks (2-6), with one operator drawn uniformly:
+   *random* tasks; tasks of the *critical robot* (the one that ends last; the rest at random
+   if it has fewer); *related* tasks (a random seed task and the tasks whose pick points are
+   nearest to its pick point by leg time).
+2. **Recreate**, with one of two rules drawn uniformly: *best insertion* (removed tasks in
+   random order, each on the robot and, under ``free``, the position that scores best) or
+   *regret-2* (repeatedly insert the removed task whose best and second-best robot differ most).
+3. **Local search** off the critical robot: relocate one of its tasks to another robot (best
+   position), then swap one of its tasks with another robot's; first improvement, repeated
+   until no move improves (at most ``ls_rounds`` improvements per iteration).
+4. **Accept** (``acceptance``) the new solution or go back to the current one; keep the best.
+
+**Score.** Lexicographic: the decoder's penalty (the makespan when feasible, SPEC section 5),
+then the sum of squared robot end times, which rewards moves that shorten a non-critical robot
+and so opens the way for the next move off the critical one.
+
+**Incremental evaluation.** A move changes the decode from its first changed position on; the
+decoder resumes there from per-position records of the current solution (robot state after
+each task, charger bookings), so a move on task k re-decodes M - k positions, not M. Under
+``charging=partial`` the decoder's lookahead makes a charge depend on the robot's later tasks,
+so every move re-decodes from position 0. The robots are coupled through charger bookings and
+the wait repair (Eq 17), so the untouched robots are re-decoded too; per-robot re-scoring
+without coupling is not done.
+
+**Charging.** ``charge_rule=dp`` (default): moves are scored by the decoder, and every proposed
+solution (after ruin, recreate and local search) whose decoded schedule charges (or fails) is
+scored again with charging decisions from the exact per-robot DP
+(:mod:`easdst.decoder.charging_dp`, :class:`DpScorer`: each robot's sequence with the chargers'
+slots booked by the other robots); acceptance and the incumbent use the better of the two, and
+the result's schedule is the DP's when it is the better. ``charge_rule=decoder``: the decoder's
+rule alone (reserve test of Eq 6, charge to E_max, or under ``partial`` the decoder's lookahead
+charge) with the charger-slot rule of SPEC section 5. ``charge_rule=paper``: the paper's
+reserve rule with full charges even under ``partial``.
+
+**Wait repair** (``wait_repair``, on by default here, off in paper mode elsewhere): an order's
+last task waits for the previous order's completion instead of the particle being rejected.
+
+**Acceptance** (``acceptance``): ``constant`` (default; Ruiz & Stutzle's constant temperature,
+``T = temperature * mean task time / 10``, worse solutions accepted with probability
+``exp(-(new - current) / T)``), ``better`` (accept only if not worse), ``late`` (late acceptance
+hill climbing over ``late_length`` iterations). The default was chosen by measurement
+(``benchmarks/equal_time.py --tune``, ``results/equal-time/tune-acceptance.md``: 3e5 decodes,
+3 runs, Scenario A M = 40, 80, Scenario B N = 6, 16 and the validation case): the mean ratio to
+the best rule per instance was 1.0010 for constant T = 0.5, 1.0011 for better, 1.0031 for
+constant T = 2 and for late acceptance (L = 50). The rules are within 0.3 % of each other.
+
+**Budget**: ``options.time_limit`` seconds of wall time, ``params["evaluations"]`` decoder calls
+(each resumed decode counts as one), or ``params["iterations"]``; whichever ends first. Without
+any, 1,000 iterations. **Start**: greedy dispatch (:func:`easdst.decoder.greedy.greedy_assignment`,
+with the same wait repair), or ``options.warm_start``'s assignment (and, under ``free``, its
+per-robot task order) when it is complete.
+
+The alns package (Ropke & Pisinger's outer loop in Python) is not used and its overhead was not
+measured: the whole loop is compiled, so there is no per-iteration Python cost to compare with
+(with ``charge_rule=dp`` the DP scoring runs in Python once per proposal that charges).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from easdst.compiled import CompiledInstance
+from easdst.decoder import plan_execution, reference, to_result
+from easdst.decoder.batch import Workspace, decode_one, instance_arrays
+from easdst.decoder.charging_dp import RobotDP, RobotPlan, robot_events
+from easdst.decoder.greedy import greedy_assignment
+from easdst.decoder.results import NO_SOLUTION
+from easdst.errors import ScheduleBug, SolverError
+from easdst.options import SolveOptions
+from easdst.result import Execution, History, Result, RobotSchedule, Schedule, Variant
+from heuristics.base import coerce_param, spawn_seeds
+
+IG_DEFAULTS: dict[str, Any] = {
+    "iterations": 0,  # 0: no iteration limit (1,000 when no other budget is given)
+    "evaluations": 0,  # 0: no limit on decoder calls
+    "ruin_min": 2,
+    "ruin_max": 6,
+    "acceptance": "constant",
+    "temperature": 0.5,
+    "late_length": 50,
+    "ls_rounds": 50,
+    "wait_repair": True,
+    "charge_rule": "dp",
+    "safety_factor": 1.0,
+}
+ACCEPTANCE = {"constant": 0, "better": 1, "late": 2}
+DEFAULT_ITERATIONS = 1000
+
+
+@dataclass(frozen=True)
+class IgParams:
+    """Validated settings of one ``ig`` run (module docstring; ``options.params``)."""
+
+    iterations: int
+    evaluations: int
+    ruin_min: int
+    ruin_max: int
+    acceptance: str
+    temperature: float
+    late_length: int
+    ls_rounds: int
+    wait_repair: bool
+    charge_rule: str
+    safety_factor: float
+
+
+def parse_params(params: dict[str, Any]) -> IgParams:
+    """``options.params`` checked against :data:`IG_DEFAULTS` (unknown keys are refused)."""
+    unknown = sorted(set(params) - set(IG_DEFAULTS))
+    if unknown:
+        raise SolverError(
+            f"unknown ig parameter(s) {', '.join(unknown)}",
+            field=f"params.{unknown[0]}",
+            fix="use one of " + ", ".join(sorted(IG_DEFAULTS)),
+        )
+    merged = {k: coerce_param(k, params.get(k), d) for k, d in IG_DEFAULTS.items()}
+    p = IgParams(**merged)
+    if p.acceptance not in ACCEPTANCE:
+        raise SolverError(
+            f"unknown acceptance {p.acceptance!r}",
+            field="params.acceptance",
+            fix="use " + ", ".join(ACCEPTANCE),
+        )
+    if p.charge_rule not in ("decoder", "paper", "dp"):
+        raise SolverError(
+            f"unknown charge_rule {p.charge_rule!r}",
+            field="params.charge_rule",
+            fix="use dp, decoder or paper",
+        )
+    if not 1 <= p.ruin_min <= p.ruin_max:
+        raise SolverError(
+            "need 1 <= ruin_min <= ruin_max", field="params.ruin_min", fix="e.g. 2 and 6"
+        )
+    if p.iterations < 0 or p.evaluations < 0 or p.ls_rounds < 0 or p.late_length < 1:
+        raise SolverError(
+            "iterations, evaluations, ls_rounds must be >= 0 and late_length >= 1",
+            field="params",
+            fix="e.g. iterations=0 (no limit), late_length=50",
+        )
+    return p
+
+
+def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
+    """Registry entry ``ig`` (see the module docstring)."""
+    t0 = time.perf_counter()
+    p = parse_params(dict(options.params or {}))
+    variant = options.variant
+    free = variant.sequence == "free"
+    partial = variant.charging == "partial" and p.charge_rule != "paper" and variant.aware
+    flags = (bool(variant.aware), float(p.safety_factor), bool(p.wait_repair), bool(partial))
+    iterations = p.iterations
+    if not iterations and not p.evaluations and options.time_limit is None:
+        iterations = DEFAULT_ITERATIONS
+    scorer = None
+    if p.charge_rule == "dp" and variant.aware:
+        scorer = DpScorer(compiled, variant, p.wait_repair)
+    state = Search(compiled, flags, free, scorer)
+    assign, order = _start(compiled, options, p, free)
+    stats: dict[str, Any] = {
+        "positions_decoded": 0,
+        "history_evaluations": [],
+        **{k: getattr(p, k) for k in IG_DEFAULTS},
+    }
+    history = History()
+    if compiled.n_tasks:
+        state.begin(assign, order, _temperature(compiled, p), p, _seed(options.seed))
+        _run(state, p, iterations, options.time_limit, t0, stats, history)
+        assign, order = state.best_assign.copy(), state.best_order.copy()
+    counts = (int(state.count[0]), int(state.count[1]))
+    if scorer is not None:
+        stats["dp_calls"] = scorer.calls
+    if state.best_plans is not None:
+        return _dp_result(compiled, options, state.best_plans, assign, stats, history, counts, t0)
+    return _result(compiled, options, flags, assign, order, stats, history, counts, t0)
+
+
+def _seed(seed: int) -> int:
+    """A 31-bit seed for Numba's generator derived from ``options.seed``."""
+    return spawn_seeds(seed, 1)[0] % (2**31 - 1)
+
+
+def _temperature(compiled: CompiledInstance, p: IgParams) -> float:
+    """Ruiz & Stutzle's constant temperature: ``temperature * mean task time / 10``."""
+    if compiled.n_tasks == 0:
+        return 1.0
+    return max(1e-9, p.temperature * float(np.mean(compiled.task_time)) / 10.0)
+
+
+def _start(
+    compiled: CompiledInstance, options: SolveOptions, p: IgParams, free: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The start solution: a complete warm start, else greedy dispatch (with the wait repair)."""
+    m = compiled.n_tasks
+    order = np.arange(m, dtype=np.int64)
+    warm = options.warm_start
+    if warm is not None and warm.schedule is not None and m:
+        assign = np.asarray(warm.schedule.assignment(m), dtype=np.int64)
+        if (assign >= 0).all() and (assign < compiled.n_robots).all():
+            if free:
+                order = _order_of_schedule(warm, m)
+            return assign, order
+    assign = greedy_assignment(
+        compiled, energy_aware=options.variant.aware, wait_repair=p.wait_repair
+    )
+    return np.asarray(assign, dtype=np.int64), order
+
+
+def _order_of_schedule(warm: Result, m: int) -> np.ndarray:
+    """A decode order that keeps every robot's task order of a schedule (by task start)."""
+    start = np.zeros(m, dtype=np.int64)
+    assert warm.schedule is not None
+    for rs in warm.schedule.robots:
+        for e in rs.events:
+            if e.kind == "task" and e.task is not None:
+                start[e.task] = e.start
+    return np.lexsort((np.arange(m), start)).astype(np.int64)
+
+
+class Search:
+    """The arrays of one run: current, backup and best solutions and the decoder's records."""
+
+    def __init__(
+        self,
+        ci: CompiledInstance,
+        flags: tuple[bool, float, bool, bool],
+        free: bool,
+        scorer: DpScorer | None = None,
+    ):
+        self.ci = ci
+        self.scorer = scorer
+        self.best_plans: list[RobotPlan] | None = None
+        self.inst = instance_arrays(ci)
+        self.flags = flags
+        self.free = free
+        m, n = ci.n_tasks, ci.n_robots
+        self.work = Workspace(ci).arrays()[:10]
+        # the decoder's per-position records (rows: end, energy, charger, begin, leave): the
+        # scratch ones the decoder writes, and the current solution's
+        self.rec = np.zeros((5, max(m, 1)), dtype=np.int64)
+        self.cur = self.rec.copy()
+        self.assign = np.zeros(m, dtype=np.int64)
+        self.order = np.arange(m, dtype=np.int64)
+        self.best_assign = self.assign.copy()
+        self.best_order = self.order.copy()
+        # related-task ruin: tasks sorted by leg time between pick points
+        pick = ci.pick_node
+        self.near = np.ascontiguousarray(
+            np.argsort(ci.leg_time[pick][:, pick], axis=1, kind="stable"), dtype=np.int64
+        )
+        # scalars: [cur_pen, cur_sec, best_pen, best_sec, temperature]
+        self.score = np.zeros(5, dtype=np.float64)
+        # counters: [iterations, evaluations, positions decoded, valid records, seed state]
+        self.count = np.zeros(5, dtype=np.int64)
+        self.end = np.zeros(n, dtype=np.int64)  # robot end times of the current solution
+        self.late = np.zeros(1, dtype=np.float64)
+        self.best_makespan = -1
+
+    def begin(
+        self, assign: np.ndarray, order: np.ndarray, temperature: float, p: IgParams, seed: int
+    ) -> None:
+        m = len(assign)
+        self.assign[:] = assign
+        self.order[:] = order
+        self.pos = np.empty(m, dtype=np.int64)
+        self.pos[self.order] = np.arange(m)
+        self.cand = np.empty(m + 1, dtype=np.int64)
+        self.removed = np.empty(max(m, 1), dtype=np.int64)
+        self.keep = (self.assign.copy(), self.order.copy(), self.cur.copy(), self.end.copy())
+        self.late = np.zeros(p.late_length, dtype=np.float64)
+        self.score[4] = temperature
+        _begin(seed, self.assign, self.order, self.inst, self.flags, self.work, self.rec, self.cur,
+               self.score, self.count, self.end, self.late)  # fmt: skip
+        self.best_assign[:] = self.assign
+        self.best_order[:] = self.order
+        if self.scorer is not None:
+            value, plans = self.scorer.score(self.assign, self.order, float(self.score[0]))
+            self.score[0] = self.score[2] = value
+            self.late[:] = value
+            self.best_plans = plans
+
+    def chunk(self, p: IgParams, iterations: int, evaluations: int) -> None:
+        """Run up to ``iterations`` iterations (and stop at ``evaluations`` decoder calls)."""
+        settings = np.array(
+            [p.ruin_min, p.ruin_max, ACCEPTANCE[p.acceptance], p.ls_rounds, int(self.free)],
+            dtype=np.int64,
+        )
+        if self.scorer is None:
+            _iterate(iterations, evaluations, settings, self.assign, self.order, self.pos,
+                     self.inst, self.flags, self.work, self.rec, self.cur, self.score,
+                     self.count, self.end, self.late, self.near, self.best_assign,
+                     self.best_order, self.cand, self.removed, *self.keep)  # fmt: skip
+            return
+        for _ in range(iterations):  # charging by the DP: accept on the DP's makespan
+            if evaluations and self.count[1] >= evaluations:
+                break
+            pen, sec = _propose(settings, self.assign, self.order, self.pos, self.inst,
+                                self.flags, self.work, self.rec, self.cur, self.count, self.end,
+                                self.near, self.cand, self.removed, *self.keep)  # fmt: skip
+            value, plans = pen, None
+            if self._charging_matters(pen):
+                value, plans = self.scorer.score(self.assign, self.order, pen)
+            code = _settle(settings[2], value, sec, self.assign, self.order, self.pos, self.rec,
+                           self.cur, self.score, self.count, self.end, self.late,
+                           self.best_assign, self.best_order, *self.keep)  # fmt: skip
+            if code == 2:
+                self.best_plans = plans
+
+    def _charging_matters(self, penalty: float) -> bool:
+        """The DP can only do better when the decoder charges or fails: with no charge the
+        decoder's timing (earliest starts, waits only for Eq 17) is the DP's."""
+        m = len(self.assign)
+        return bool((self.rec[2][:m] >= 0).any()) or penalty >= self.inst[16]
+
+    @property
+    def best_penalty(self) -> float:
+        return float(self.score[2])
+
+
+class DpScorer:
+    """Charging by the per-robot exact DP (:mod:`easdst.decoder.charging_dp`) for one solution.
+
+    Each robot's charging decisions (before which tasks, how much under ``partial``) come from
+    :meth:`RobotDP.solve` on its task sequence, with the chargers' slots booked by the other
+    robots (SPEC section 5's earliest fit): robots are planned one after another, the longest
+    sequence first, each against the bookings made so far, then re-planned in turn against all
+    the others' bookings while that shortens one (a robot's new plan respects the others', so
+    no one gets worse). Deadlines are the DP's; the order sequence (Eq 17) couples robots:
+    with the wait repair, the last task of an order that completes too early gets a release
+    time (the previous order's completion minus its duration) and its robot is re-planned, at
+    most twice per order. The score is the better of this schedule and the decoder's.
+    """
+
+    def __init__(self, ci: CompiledInstance, variant: Variant, wait_repair: bool) -> None:
+        self.ci = ci
+        self.dp = RobotDP(ci, variant)
+        self.wait_repair = wait_repair
+        self.calls = 0
+
+    def score(
+        self, assign: np.ndarray, order: np.ndarray, decoder_value: float
+    ) -> tuple[float, list[RobotPlan] | None]:
+        """``(min(decoder value, DP makespan), the DP plans when they are the better)``."""
+        plans = self.plans(assign, order)
+        if plans is None:
+            return decoder_value, None
+        makespan = max((p.end for p in plans), default=0)
+        return (float(makespan), plans) if makespan < decoder_value else (decoder_value, None)
+
+    def plans(self, assign: np.ndarray, order: np.ndarray) -> list[RobotPlan] | None:
+        """A feasible schedule as one DP plan per robot, or None."""
+        ci = self.ci
+        seqs: list[list[int]] = [[] for _ in range(ci.n_robots)]
+        for o in order:
+            if assign[o] >= 0:
+                seqs[int(assign[o])].append(int(o))
+        release: list[list[int]] = [[0] * len(q) for q in seqs]
+        plans: list[RobotPlan | None] = [None] * ci.n_robots
+        for r in sorted(range(ci.n_robots), key=lambda r: -len(seqs[r])):
+            plans[r] = self._solve(r, seqs[r], plans, release[r])
+            if plans[r] is None:
+                return None
+        for _ in range(3):
+            if not self._improve(seqs, plans, release):
+                break
+        if ci.ordered_orders and not self._sequence(seqs, plans, release):
+            return None
+        return plans  # type: ignore[return-value]
+
+    def _bookings(self, plans: list[RobotPlan | None], skip: int) -> dict[int, list]:
+        out: dict[int, list[tuple[int, int]]] = {}
+        for r, plan in enumerate(plans):
+            if plan is None or r == skip:
+                continue
+            for c, start, end in plan.bookings(self.ci):
+                out.setdefault(c, []).append((start, end))
+        return out
+
+    def _solve(self, r: int, seq: list[int], plans: list, release: list[int]) -> RobotPlan | None:
+        self.calls += 1
+        return self.dp.solve(r, seq, bookings=self._bookings(plans, r), release=release)
+
+    def _improve(self, seqs: list[list[int]], plans: list, release: list[list[int]]) -> bool:
+        changed = False
+        for r in sorted(range(len(plans)), key=lambda r: -plans[r].end):
+            plan = self._solve(r, seqs[r], plans, release[r])
+            if plan is not None and plan.end < plans[r].end:
+                plans[r] = plan
+                changed = True
+        return changed
+
+    def _sequence(self, seqs: list[list[int]], plans: list, release: list[list[int]]) -> bool:
+        """Eq 17 by release times (wait repair); False when it cannot be met."""
+        ci = self.ci
+        for _ in range(2 * max(ci.n_orders, 1)):
+            end_of: dict[int, tuple[int, int, int]] = {}  # order -> (completion, robot, pos)
+            for r, plan in enumerate(plans):
+                for k, (task, start) in enumerate(zip(plan.tasks, plan.starts, strict=True)):
+                    m, end = int(ci.order_of[task]), start + int(ci.task_time[task])
+                    if m not in end_of or end > end_of[m][0]:
+                        end_of[m] = (end, r, k)
+            late = None
+            previous = None
+            for m in sorted(end_of):
+                if previous is not None and end_of[m][0] < end_of[previous][0]:
+                    late = (m, end_of[previous][0])
+                    break
+                previous = m
+            if late is None:
+                return True
+            if not self.wait_repair:
+                return False
+            m, floor = late
+            _, r, k = end_of[m]
+            task = plans[r].tasks[k]
+            release[r][k] = floor - int(ci.task_time[task])
+            plan = self._solve(r, seqs[r], plans, release[r])
+            if plan is None:
+                return False
+            plans[r] = plan
+        return False
+
+
+def _run(
+    state: Search,
+    p: IgParams,
+    iterations: int,
+    time_limit: float | None,
+    t0: float,
+    stats: dict[str, Any],
+    history: History,
+) -> None:
+    """Chunks of iterations until the budget ends; the history has one point per chunk
+    (best and current penalty, seconds; ``stats["history_evaluations"]``: decoder calls)."""
+    chunk = 1
+    while True:
+        done = int(state.count[0])
+        if iterations and done >= iterations:
+            break
+        if p.evaluations and state.count[1] >= p.evaluations:
+            break
+        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+            break
+        todo = chunk if not iterations else min(chunk, iterations - done)
+        c0 = time.perf_counter()
+        state.chunk(p, todo, p.evaluations)
+        took = time.perf_counter() - c0
+        if took < 0.02:
+            chunk *= 2
+        elif took > 0.1 and chunk > 1:
+            chunk //= 2
+        history.best.append(state.best_penalty)
+        history.mean.append(float(state.score[0]))  # the current solution (a population of 1)
+        history.time_s.append(round(time.perf_counter() - t0, 4))
+        stats["history_evaluations"].append(int(state.count[1]))
+    stats["positions_decoded"] = int(state.count[2])
+
+
+def _result(
+    compiled: CompiledInstance,
+    options: SolveOptions,
+    flags: tuple[bool, float, bool, bool],
+    assign: np.ndarray,
+    order: np.ndarray,
+    stats: dict[str, Any],
+    history: History,
+    counts: tuple[int, int],
+    t0: float,
+) -> Result:
+    """Decode the best solution with the reference decoder and wrap it (SPEC section 6)."""
+    aware, safety, wait_repair, partial = flags
+    priority = np.empty(len(order), dtype=np.float64)
+    priority[order] = np.arange(len(order), dtype=np.float64)
+    decoded = reference.decode(
+        compiled,
+        assign,
+        priority if options.variant.sequence == "free" else None,
+        energy_aware=aware,
+        safety_factor=safety,
+        wait_repair=wait_repair,
+        partial=partial,
+    )
+    best = history.best[-1] if history.best else None
+    # the reference decoder must agree; under partial it may only do better (it also tries
+    # full charges, reference decoder docstring)
+    if best is not None and (decoded.penalty > best or (not partial and decoded.penalty != best)):
+        raise ScheduleBug(f"ig: search scored {best}, reference decoder gives {decoded.penalty}")
+    free = options.variant.sequence == "free"
+    stats["assignment"] = assign.tolist()
+    if free:
+        stats["decode_order"] = order.tolist()
+    execution = None
+    if decoded.feasible:
+        keys = priority if free else None
+        execution = plan_execution(compiled, assign, keys, decoded.makespan, energy_aware=aware)
+    trace = _improvements(history)
+    result = to_result(
+        compiled,
+        decoded,
+        "ig",
+        options.variant,
+        runtime_s=time.perf_counter() - t0,
+        seed=options.seed,
+        stats=stats,
+        execution=execution,
+        history=history,
+        trace=trace,
+        iterations=counts[0],
+        evaluations=counts[1],
+    )
+    if not decoded.feasible:
+        result.status = NO_SOLUTION
+        result.message = (
+            f"no feasible solution found in {counts[1]} evaluations "
+            f"({decoded.reason}; this is not a proof that the instance is infeasible)"
+        )
+    return result
+
+
+def _dp_result(
+    compiled: CompiledInstance,
+    options: SolveOptions,
+    plans: list[RobotPlan],
+    assign: np.ndarray,
+    stats: dict[str, Any],
+    history: History,
+    counts: tuple[int, int],
+    t0: float,
+) -> Result:
+    """The best solution's schedule as the DP planned it (the registry verifies it)."""
+    schedule = Schedule([RobotSchedule(p.robot, robot_events(compiled, p)) for p in plans])
+    makespan = schedule.makespan()
+    stats["assignment"] = assign.tolist()
+    stats["charging"] = "dp"
+    return Result(
+        solver="ig",
+        variant=options.variant,
+        status="feasible",
+        objective=int(makespan),
+        runtime_s=time.perf_counter() - t0,
+        seed=options.seed,
+        schedule=schedule,
+        stats=stats,
+        instance=compiled.name,
+        history=history,
+        trace=_improvements(history),
+        execution=Execution(planned_makespan=int(makespan), executed_makespan=int(makespan)),
+        iterations=counts[0],
+        evaluations=counts[1],
+    )
+
+
+def _improvements(history: History) -> list[tuple[float, float]]:
+    """The incumbent trace: ``(seconds, objective)`` at each improvement of the best."""
+    trace: list[tuple[float, float]] = []
+    for t, best in zip(history.time_s, history.best, strict=True):
+        if not trace or best < trace[-1][1]:
+            trace.append((t, best))
+    return trace
+
+
+# ---------------------------------------------------------------------------- compiled core
+# Invariant: the decoder's record arrays (rec) equal the current solution's (cur) everywhere
+# before and after every evaluation; an evaluation from k0 overwrites them from k0 on, and
+# _keep / _undo copy that tail one way or the other. ``work`` is the decoder's other scratch.
+
+
+@njit(cache=True)
+def _decode(k0, assign, order, inst, flags, work, rec, count):  # pragma: no cover - compiled
+    valid = count[3]
+    if k0 > valid:
+        k0 = valid
+    if flags[3]:
+        k0 = 0  # partial charging: a charge's lookahead depends on the robot's later tasks
+    ms, pen, reason, placed = decode_one(
+        assign, order, k0, inst, flags, work[0], work[1], work[2], work[3], work[4], work[5],
+        work[6], work[7], work[8], work[9], rec[0], rec[1], rec[2], rec[3], rec[4],
+    )  # fmt: skip
+    time = work[1]
+    sec = 0.0
+    for r in range(time.shape[0]):
+        sec += float(time[r]) * float(time[r])
+    count[1] += 1
+    count[2] += order.shape[0] - k0
+    return pen, sec, k0, placed
+
+
+@njit(cache=True)
+def _keep(k0, placed, work, rec, cur, end, count):  # pragma: no cover - compiled
+    cur[:, k0:] = rec[:, k0:]
+    end[:] = work[1]
+    count[3] = placed
+
+
+@njit(cache=True)
+def _undo(k0, rec, cur):  # pragma: no cover - compiled
+    rec[:, k0:] = cur[:, k0:]
+
+
+@njit(cache=True)
+def _begin(
+    seed, assign, order, inst, flags, work, rec, cur, score, count, end, late
+):  # pragma: no cover
+    np.random.seed(seed)
+    count[3] = 0
+    pen, sec, k0, placed = _decode(0, assign, order, inst, flags, work, rec, count)
+    _keep(0, placed, work, rec, cur, end, count)
+    score[0] = pen
+    score[1] = sec
+    score[2] = pen
+    score[3] = sec
+    late[:] = pen
+
+
+@njit(cache=True)
+def _better(pen, sec, ref_pen, ref_sec):  # pragma: no cover - compiled
+    return pen < ref_pen or (pen == ref_pen and sec < ref_sec)
+
+
+@njit(cache=True)
+def _move(order, pos, a, b):  # pragma: no cover - compiled
+    """Move the entry at index a of the decode order to index b (shifting those between)."""
+    x = order[a]
+    if a < b:
+        for i in range(a, b):
+            order[i] = order[i + 1]
+            pos[order[i]] = i
+    else:
+        for i in range(a, b, -1):
+            order[i] = order[i - 1]
+            pos[order[i]] = i
+    order[b] = x
+    pos[x] = b
+
+
+@njit(cache=True)
+def _targets(order, assign, r, a, out):  # pragma: no cover - compiled
+    """Indices b to which moving the entry at index a puts it before each of robot r's tasks,
+    or after its last; returns how many (the current index a when r has no task)."""
+    n = 0
+    last = -1
+    for i in range(order.shape[0]):
+        if i != a and assign[order[i]] == r:
+            out[n] = i - 1 if a < i else i
+            n += 1
+            last = i
+    if last < 0:
+        out[0] = a
+        return 1
+    out[n] = last if a < last else last + 1
+    return n + 1
+
+
+@njit(cache=True)
+def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count, skip_robot, cand):
+    # pragma: no cover - compiled
+    """Best and second-best robot (and position) for task o, which is out (assign[o] = -1).
+
+    Returns (best_pen, best_sec, best_r, best_b, second_pen); the solution is left unchanged.
+    """
+    n_robots = inst[0].shape[0]
+    best_pen = np.inf
+    best_sec = np.inf
+    best_r = -1
+    best_b = pos[o]
+    first = np.inf  # the two lowest per-robot penalties (regret-2)
+    second = np.inf
+    a = pos[o]
+    for r in range(n_robots):
+        if r == skip_robot:
+            continue
+        n_b = _targets(order, assign, r, a, cand) if free else 1
+        if not free:
+            cand[0] = a
+        r_best = np.inf
+        for t in range(n_b):
+            b = cand[t]
+            if b != a:
+                _move(order, pos, a, b)
+            assign[o] = r
+            pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+            _undo(k0, rec, cur)
+            assign[o] = -1
+            if b != a:
+                _move(order, pos, b, a)
+            if pen < r_best:
+                r_best = pen
+            if _better(pen, sec, best_pen, best_sec):
+                best_pen, best_sec, best_r, best_b = pen, sec, r, b
+        if r_best < first:
+            first, second = r_best, first
+        elif r_best < second:
+            second = r_best
+    return best_pen, best_sec, best_r, best_b, second
+
+
+@njit(cache=True)
+def _apply(
+    o, r, b, assign, order, pos, inst, flags, work, rec, cur, end, count
+):  # pragma: no cover
+    a = pos[o]
+    if b != a:
+        _move(order, pos, a, b)
+    assign[o] = r
+    pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+    _keep(k0, placed, work, rec, cur, end, count)
+    return pen, sec
+
+
+@njit(cache=True)
+def _remove(o, assign, order, pos, inst, flags, work, rec, cur, end, count):  # pragma: no cover
+    assign[o] = -1
+    pen, sec, k0, placed = _decode(pos[o], assign, order, inst, flags, work, rec, count)
+    _keep(k0, placed, work, rec, cur, end, count)
+    return pen, sec
+
+
+@njit(cache=True)
+def _critical(end):  # pragma: no cover - compiled
+    best = 0
+    for r in range(end.shape[0]):
+        if end[r] > end[best]:
+            best = r
+    return best
+
+
+@njit(cache=True)
+def _ruin(d, operator, assign, near, end, removed):  # pragma: no cover - compiled
+    """Choose d distinct tasks to remove (random, critical robot, related); returns how many."""
+    m = assign.shape[0]
+    taken = np.zeros(m, dtype=np.bool_)
+    n = 0
+    if operator == 1:
+        crit = _critical(end)
+        own = np.flatnonzero(assign == crit)
+        np.random.shuffle(own)
+        for i in range(min(d, own.shape[0])):
+            removed[n] = own[i]
+            taken[own[i]] = True
+            n += 1
+    elif operator == 2:
+        s = np.random.randint(m)
+        for i in range(m):
+            if n >= d:
+                break
+            j = near[s, i]
+            if not taken[j]:
+                removed[n] = j
+                taken[j] = True
+                n += 1
+    while n < d:
+        j = np.random.randint(m)
+        if not taken[j]:
+            removed[n] = j
+            taken[j] = True
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _recreate(removed, n, regret, assign, order, pos, free, inst, flags, work, rec, cur, end, count,
+              cand):  # pragma: no cover - compiled  # fmt: skip
+    pen = np.inf
+    sec = np.inf
+    left = removed[:n].copy()
+    np.random.shuffle(left)
+    k = n
+    while k > 0:
+        pick = 0
+        if regret:
+            best_regret = -1.0
+            for i in range(k):
+                bp, bs, br, bb, second = _insert_best(
+                    left[i], assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
+                )
+                gap = second - bp if second < np.inf else 1e300
+                if gap > best_regret:
+                    best_regret = gap
+                    pick = i
+        o = left[pick]
+        bp, bs, br, bb, second = _insert_best(
+            o, assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
+        )
+        pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur, end, count)
+        left[pick] = left[k - 1]
+        k -= 1
+    return pen, sec
+
+
+@njit(cache=True)
+def _local_search(rounds, assign, order, pos, free, inst, flags, work, rec, cur, end, count, cand,
+                  pen, sec):  # pragma: no cover - compiled  # fmt: skip
+    """Relocate, then swap, tasks off the critical robot; first improvement, ``rounds`` times."""
+    m = assign.shape[0]
+    for _ in range(rounds):
+        crit = _critical(end)
+        improved = False
+        own = np.flatnonzero(assign == crit)
+        for i in range(own.shape[0]):  # relocate
+            o = own[i]
+            assign[o] = -1
+            bp, bs, br, bb, second = _insert_best(
+                o, assign, order, pos, free, inst, flags, work, rec, cur, count, crit, cand
+            )
+            assign[o] = crit
+            if br >= 0 and _better(bp, bs, pen, sec):
+                pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur,
+                                  end, count)  # fmt: skip
+                improved = True
+                break
+        if improved:
+            continue
+        for i in range(own.shape[0]):  # swap
+            o = own[i]
+            for o2 in range(m):
+                r2 = assign[o2]
+                if r2 == crit or r2 < 0:
+                    continue
+                assign[o] = r2
+                assign[o2] = crit
+                p2, s2, k0, placed = _decode(min(pos[o], pos[o2]), assign, order, inst, flags,
+                                             work, rec, count)  # fmt: skip
+                if _better(p2, s2, pen, sec):
+                    _keep(k0, placed, work, rec, cur, end, count)
+                    pen, sec = p2, s2
+                    improved = True
+                    break
+                _undo(k0, rec, cur)
+                assign[o] = crit
+                assign[o2] = r2
+            if improved:
+                break
+        if not improved:
+            break
+    return pen, sec
+
+
+@njit(cache=True)
+def _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end, near, cand,
+             removed, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    """Ruin, recreate and local search from the current solution (kept in ``keep_*``)."""
+    ruin_min, ruin_max, ls_rounds, free = settings[0], settings[1], settings[3], settings[4] == 1
+    m = assign.shape[0]
+    keep_assign[:] = assign
+    keep_order[:] = order
+    keep_cur[:, :] = cur
+    keep_end[:] = end
+    count[4] = count[3]
+    d = min(m, ruin_min + np.random.randint(ruin_max - ruin_min + 1))
+    n = _ruin(d, np.random.randint(3), assign, near, end, removed)
+    for i in range(n):
+        _remove(removed[i], assign, order, pos, inst, flags, work, rec, cur, end, count)
+    pen, sec = _recreate(removed, n, np.random.randint(2) == 1, assign, order, pos, free,
+                         inst, flags, work, rec, cur, end, count, cand)  # fmt: skip
+    return _local_search(ls_rounds, assign, order, pos, free, inst, flags, work, rec,
+                         cur, end, count, cand, pen, sec)  # fmt: skip
+
+
+@njit(cache=True)
+def _settle(acceptance, pen, sec, assign, order, pos, rec, cur, score, count, end, late,
+            best_assign, best_order, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    """Accept the proposed solution (score ``pen, sec``) or go back to the kept one."""
+    cur_pen, cur_sec = score[0], score[1]
+    accept = not _better(cur_pen, cur_sec, pen, sec)  # not worse
+    if not accept:
+        if acceptance == 0:
+            accept = np.random.random() < np.exp(-(pen - cur_pen) / score[4])
+        elif acceptance == 2:
+            accept = pen <= late[count[0] % late.shape[0]]
+    code = 0
+    if accept:
+        code = 1
+        score[0], score[1] = pen, sec
+        if _better(pen, sec, score[2], score[3]):
+            code = 2
+            score[2], score[3] = pen, sec
+            best_assign[:] = assign
+            best_order[:] = order
+    else:
+        assign[:] = keep_assign
+        order[:] = keep_order
+        for k in range(order.shape[0]):
+            pos[order[k]] = k
+        cur[:, :] = keep_cur
+        rec[:, :] = keep_cur
+        end[:] = keep_end
+        count[3] = count[4]
+    if acceptance == 2:
+        late[count[0] % late.shape[0]] = score[0]
+    count[0] += 1
+    return code  # 0: rejected, 1: accepted, 2: accepted as the new best
+
+
+@njit(cache=True)
+def _iterate(iterations, max_evals, settings, assign, order, pos, inst, flags, work, rec, cur,
+             score, count, end, late, near, best_assign, best_order, cand, removed, keep_assign,
+             keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    for _ in range(iterations):
+        if max_evals > 0 and count[1] >= max_evals:
+            break
+        pen, sec = _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end,
+                            near, cand, removed, keep_assign, keep_order, keep_cur, keep_end)  # fmt: skip
+        _settle(settings[2], pen, sec, assign, order, pos, rec, cur, score, count, end, late,
+                best_assign, best_order, keep_assign, keep_order, keep_cur, keep_end)  # fmt: skip
