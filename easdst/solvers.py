@@ -55,20 +55,35 @@ def _heuristic_params(module: str, defaults: str) -> Callable[[dict[str, Any], s
     return check
 
 
-def _safety_only(params: dict[str, Any], backend: str | None) -> None:
+def _decoder_params(*flags: str) -> Callable[[dict[str, Any], str | None], None]:
+    """The check of a decoder-rule solver: ``safety_factor`` (a positive number) and the named
+    decoder options (booleans)."""
     import math
 
-    for key, value in params.items():
-        if key != "safety_factor":
-            raise SolverError(
-                f"unknown parameter {key!r}", field=f"params.{key}", fix="use safety_factor"
-            )
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if not ok or not math.isfinite(value) or value <= 0:
-            raise SolverError(
-                f"safety_factor must be a positive number, got {value!r}",
-                field="params.safety_factor",
-            )
+    known = ("safety_factor", *flags)
+
+    def check(params: dict[str, Any], backend: str | None) -> None:
+        for key, value in params.items():
+            if key not in known:
+                raise SolverError(
+                    f"unknown parameter {key!r}",
+                    field=f"params.{key}",
+                    fix="use " + ", ".join(known),
+                )
+            if key != "safety_factor":
+                if not isinstance(value, bool):
+                    raise SolverError(
+                        f"{key} must be true or false, got {value!r}", field=f"params.{key}"
+                    )
+                continue
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if not ok or not math.isfinite(value) or value <= 0:
+                raise SolverError(
+                    f"safety_factor must be a positive number, got {value!r}",
+                    field="params.safety_factor",
+                )
+
+    return check
 
 
 def _cpsat_params(params: dict[str, Any], backend: str | None) -> None:
@@ -120,8 +135,9 @@ PARAM_CHECKS: dict[str, Callable[[dict[str, Any], str | None], None]] = {
     "apso": _heuristic_params("heuristics.apso", "APSO_DEFAULTS"),
     "pso": _heuristic_params("heuristics.pso", "PSO_DEFAULTS"),
     "ga": _heuristic_params("heuristics.ga", "GA_DEFAULTS"),
-    "greedy": _safety_only,
-    "brute": _safety_only,
+    "ig": lambda params, backend: importlib.import_module("heuristics.ig").parse_params(params),
+    "greedy": _decoder_params(),
+    "brute": _decoder_params("wait_repair"),
     "cpsat": _cpsat_params,
     "milp": _milp_backend,
 }
