@@ -26,6 +26,9 @@ def generate_cmd(
     slots: int = typer.Option(48, help="horizon in slots (one day)"),
     subtasks: int = typer.Option(3, "--subtasks", help="subtasks per device"),
     coupling: float = typer.Option(0.5, help="probability a neighbour pair is coupled"),
+    obs_energy: int = typer.Option(5, help="energy units per observation of a neighbour"),
+    area_m: float = typer.Option(100.0, help="side of the square in metres (radio distances)"),
+    unit_mj: float = typer.Option(1.0, help="millijoules per energy unit (radio pricing)"),
     harvest: float = typer.Option(1.0, help="harvest scale"),
     forecast_error: float = typer.Option(0.0, help="relative forecast error bound"),
     profile: str = typer.Option("solar", help="solar or lighting"),
@@ -37,7 +40,18 @@ def generate_cmd(
     from formulation.distributed.schema import save_instance
 
     inst = generate(
-        devices, slots, subtasks, coupling, harvest, forecast_error, seed, profile, radius
+        devices,
+        slots,
+        subtasks,
+        coupling,
+        harvest,
+        forecast_error,
+        seed,
+        profile,
+        radius,
+        obs_energy=obs_energy,
+        area_m=area_m,
+        unit_mj=unit_mj,
     )
     save_instance(inst, output)
     typer.echo(
@@ -60,18 +74,29 @@ def solve_cmd(
     method: str = typer.Option(
         "centralised", help="centralised, full, periodic, event, sensing or none"
     ),
-    rule: str = typer.Option("mgm", help="update rule: mgm or dsa"),
+    rule: str = typer.Option("mgm", help="update rule: mgm, dsa, mgm2 or maxsum"),
+    mode: str = typer.Option("online", help="online (receding horizon) or offline"),
+    replan_every: int = typer.Option(6, help="slots between online negotiations"),
     solver: str = typer.Option("cpsat", help="centralised solver: cpsat or milp"),
     time_limit: float = typer.Option(60.0, help="centralised time limit (s)"),
-    max_rounds: int = typer.Option(20, help="cap on rounds"),
+    max_rounds: int = typer.Option(10, help="cap on rounds per negotiation"),
     period: int = typer.Option(3, help="exchange period P (periodic)"),
+    threshold: int = typer.Option(0, help="event: send when more subtasks changed than this"),
     p: float = typer.Option(0.7, "--p", help="DSA move probability"),
     noise: float = typer.Option(0.05, help="sensing noise (flip probability per slot)"),
-    delay: int = typer.Option(1, help="sensing delay (rounds)"),
-    seed: int = typer.Option(0, help="seed of DSA and sensing noise"),
+    delay: int = typer.Option(1, help="sensing delay (slots)"),
+    latency: int = typer.Option(0, help="message latency (slots online, rounds offline)"),
+    loss: float = typer.Option(0.0, help="probability a frame is lost"),
+    activation: float = typer.Option(1.0, help="probability a device takes part in a round"),
+    seed: int = typer.Option(0, help="seed of DSA, offers, asynchrony, loss and noise"),
     output: Path | None = typer.Option(None, "-o", "--output", help="result JSON to write"),
 ) -> None:
-    """Solve one instance with one method and print the executed result."""
+    """Solve one instance with one method and print the executed result.
+
+    The JSON (``-o``) carries, per device, the battery bounds, the true harvest, the draw and
+    the overhead charged in every slot, and the store after each draw, plus every subtask's
+    device, energy, duration and executed start, so a reader can re-check each battery.
+    """
     from formulation.distributed.algorithm import MethodConfig, run_distributed
     from formulation.distributed.centralised import solve_centralised
     from formulation.distributed.schema import load_instance
@@ -90,46 +115,85 @@ def solve_cmd(
             "bound": res.bound,
             "gap": res.gap,
             "runtime_s": round(res.runtime_s, 3),
-            "plan": list(res.plan),
             "brownouts": ex.brownouts,
             "dropped": ex.dropped,
+            "overhead_energy": 0,
         }
     else:
         cfg = MethodConfig(
             observation=method,
             rule=rule,
+            mode=mode,
+            replan_every=replan_every,
             period=period,
+            event_threshold=threshold,
             dsa_probability=p,
             max_rounds=max_rounds,
             sensing_noise=noise,
             sensing_delay=delay,
+            latency=latency,
+            loss=loss,
+            activation=activation,
             seed=seed,
         )
         run = run_distributed(inst, cfg)
-        ex = execute(inst, run.plan, run.overhead)
+        ex = run.execution
         out = {
             "method": cfg.label,
+            "mode": cfg.mode,
             "status": "converged" if run.converged else "round_cap",
             "objective": ex.objective,
             "rounds": run.rounds,
+            "negotiations": run.epochs,
             "messages": run.messages,
             "bytes": run.bytes,
+            "frame_bytes": run.frame_bytes,
+            "suppressed": run.suppressed,
+            "suppressed_rx": run.suppressed_rx,
+            "suppressed_by_kind": run.suppressed_by_kind,
+            "lost": run.lost,
+            "observations": run.obs_count,
             "staleness": run.staleness,
             "belief_error": run.belief_error,
             "overhead_energy": sum(run.overhead),
+            "overhead_per_device": run.overhead,
             "brownouts": ex.brownouts,
             "dropped": ex.dropped,
             "runtime_s": round(time.perf_counter() - t0, 3),
-            "plan": list(ex.executed),
             "trace": run.trace,
         }
+    out["plan"] = list(ex.executed)
+    out["subtasks"] = [
+        {"id": s.id, "device": s.device, "energy": s.energy, "duration": s.duration}
+        for s in inst.subtasks
+    ]
+    out["devices"] = _device_books(inst, ex)
     text = json.dumps(out, indent=1)
     if output:
         tmp = output.with_suffix(output.suffix + ".tmp")
         tmp.write_text(text)
         tmp.replace(output)
-    summary = {k: v for k, v in out.items() if k not in ("plan", "trace")}
+    summary = {k: v for k, v in out.items() if k not in ("plan", "trace", "subtasks", "devices")}
     typer.echo(json.dumps(summary))
+
+
+def _device_books(inst, ex) -> list[dict]:
+    """Per device: what a reader needs to re-check its battery slot by slot."""
+    return [
+        {
+            "id": d.id,
+            "e_min": d.e_min,
+            "e_max": d.e_max,
+            "e0": d.e0,
+            "idle": d.idle,
+            "harvest": list(d.harvest),
+            "overhead_energy": sum(ex.overhead[d.id]),
+            "overhead": list(ex.overhead[d.id]),
+            "draw": list(ex.task_draw[d.id]),
+            "store_after_draw": list(ex.store_after_draw[d.id]),
+        }
+        for d in inst.devices
+    ]
 
 
 @swarm_app.command("compare")

@@ -10,9 +10,13 @@ One concept per module:
 - :mod:`.model` — the time-indexed model (centralised, or one device's local model with its
   neighbours' believed plans fixed); :mod:`.backends` — CP-SAT and Pyomo + HiGHS;
   :mod:`.centralised` — the reference optimum or bound.
-- :mod:`.messages` — real msgpack messages and their byte counts; :mod:`.observation` — full,
-  periodic, event-triggered, sensing, none; :mod:`.algorithm` — synchronous rounds with MGM
-  or DSA; :mod:`.simulator` — execution of the true plans.
+- :mod:`.local` — exact best responses by enumeration (CP-SAT above a size);
+  :mod:`.factors` — Φ as a factor graph (Max-Sum).
+- :mod:`.messages` — real msgpack messages of every algorithm; :mod:`.network` — the radio
+  (first-order energy, loss, latency, budgets) and the energy books; :mod:`.observation` —
+  full, periodic, event-triggered, sensing (executed activity only), none; :mod:`.rules` —
+  MGM, DSA, MGM-2, Max-Sum; :mod:`.algorithm` — negotiations, offline or online (receding
+  horizon); :mod:`.simulator` — execution of the true plans, slot by slot.
 - :mod:`.study`, :mod:`.store`, :mod:`.report` — ``easdst swarm compare``: TOML config, Dask,
   SQLite, tables, trace CSV, plots.
 """
@@ -20,7 +24,7 @@ One concept per module:
 from formulation.distributed.algorithm import MethodConfig, run_distributed
 from formulation.distributed.centralised import solve_centralised
 from formulation.distributed.generator import generate
-from formulation.distributed.instance import Cell, Device, Edge, Subtask, SwarmInstance
+from formulation.distributed.instance import Cell, Device, Edge, Radio, Subtask, SwarmInstance
 from formulation.distributed.plan import score
 from formulation.distributed.schema import load_instance, save_instance
 from formulation.distributed.simulator import execute
@@ -30,6 +34,7 @@ __all__ = [
     "Device",
     "Edge",
     "MethodConfig",
+    "Radio",
     "Subtask",
     "SwarmInstance",
     "execute",

@@ -30,6 +30,7 @@ from formulation.distributed.instance import (
     Cell,
     Device,
     Edge,
+    Radio,
     Subtask,
     SwarmInstance,
     derate,
@@ -81,8 +82,9 @@ def generate(
     seed: int = 0,
     profile: str = "solar",
     radius: float = 0.6,
-    tx_energy_per_kib: int = 5,
     obs_energy: int = 5,
+    area_m: float = 100.0,
+    unit_mj: float = 1.0,
 ) -> SwarmInstance:
     """Make a random instance.
 
@@ -108,8 +110,11 @@ def generate(
         ``"solar"`` or ``"lighting"``.
     radius
         Neighbourhood radius in the unit square.
-    tx_energy_per_kib, obs_energy
-        Every device's cost of sending a KiB and of observing one neighbour (0 = free).
+    obs_energy
+        Every device's cost of observing one neighbour (energy units; 0 = free).
+    area_m, unit_mj
+        Radio model (:class:`~.instance.Radio`): side of the square in metres and millijoules
+        per energy unit (a smaller unit makes every message dearer).
     """
     if devices < 1 or slots < 4 or subtasks_per_device < 1:
         raise InstanceError(
@@ -131,11 +136,7 @@ def generate(
         if np.hypot(*(pos[i] - pos[j])) <= radius
     ]
     devs = [
-        replace(
-            _device(i, pos[i], rel, harvest, forecast_error, slots, rng),
-            tx_energy_per_kib=tx_energy_per_kib,
-            obs_energy=obs_energy,
-        )
+        replace(_device(i, pos[i], rel, harvest, forecast_error, slots, rng), obs_energy=obs_energy)
         for i in range(devices)
     ]
     subtasks, edges, sense_of, infer_of = _subtasks(devices, slots, subtasks_per_device, rng)
@@ -159,6 +160,7 @@ def generate(
         cells=tuple(cells),
         neighbours=tuple(pairs),
         forecast_error=forecast_error,
+        radio=Radio(area_m=area_m, unit_mj=unit_mj),
         name=f"swarm-n{devices}-h{slots}-k{subtasks_per_device}-s{seed}",
         meta={
             "generator": {
@@ -171,8 +173,9 @@ def generate(
                 "seed": seed,
                 "profile": profile,
                 "radius": radius,
-                "tx_energy_per_kib": tx_energy_per_kib,
                 "obs_energy": obs_energy,
+                "area_m": area_m,
+                "unit_mj": unit_mj,
             }
         },
     )

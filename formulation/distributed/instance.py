@@ -53,9 +53,8 @@ class Device:
     forecast
         Harvest forecast per slot the planners see, length ``H``.
     position
-        ``(x, y)`` in the unit square; sensing observes neighbours within a range of it.
-    tx_energy_per_kib
-        Energy units charged per started KiB of messages this device sends.
+        ``(x, y)`` in the unit square (scaled to metres by :attr:`Radio.area_m`); radio
+        distances and the sensing range are measured from it.
     obs_energy
         Energy units charged per observation of one neighbour (the sensing method).
     """
@@ -68,8 +67,39 @@ class Device:
     harvest: tuple[int, ...]
     forecast: tuple[int, ...]
     position: tuple[float, float] = (0.0, 0.0)
-    tx_energy_per_kib: int = 1
     obs_energy: int = 1
+
+
+@dataclass(frozen=True)
+class Radio:
+    """First-order radio energy model (Heinzelman et al.; the study's code, issue 17).
+
+    ``E_tx(b, d) = e_elec · b + e_amp · b · d²`` and ``E_rx(b) = e_elec · b`` for ``b`` bits over
+    ``d`` metres. Every frame carries ``header_bytes`` on top of its payload and is answered by
+    an acknowledgement of ``ack_bytes`` (both counted in ``b``).
+
+    Parameters
+    ----------
+    e_elec_nj
+        Electronics energy per bit, nJ (50).
+    e_amp_pj
+        Amplifier energy per bit and square metre, pJ (100).
+    header_bytes
+        Bytes added to every frame: IEEE 802.15.4 PHY (6) plus MAC header and FCS (11).
+    ack_bytes
+        Size of an acknowledgement frame including its PHY header (802.15.4: 11).
+    area_m
+        Side of the unit square in metres (positions are scaled by it).
+    unit_mj
+        Millijoules per energy unit of the instance (charges are rounded up to whole units).
+    """
+
+    e_elec_nj: float = 50.0
+    e_amp_pj: float = 100.0
+    header_bytes: int = 17
+    ack_bytes: int = 11
+    area_m: float = 100.0
+    unit_mj: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -151,6 +181,8 @@ class SwarmInstance:
         Undirected neighbourhood graph as pairs ``(i, j)`` with ``i < j``.
     forecast_error
         Relative bound on the forecast error (see the module docstring).
+    radio
+        The radio energy model every device uses.
     name
         Free-form label.
     """
@@ -162,6 +194,7 @@ class SwarmInstance:
     cells: tuple[Cell, ...] = ()
     neighbours: tuple[tuple[int, int], ...] = ()
     forecast_error: float = 0.0
+    radio: Radio = Radio()
     name: str = "swarm"
     meta: dict = field(default_factory=dict, compare=False, hash=False)
 
@@ -176,6 +209,24 @@ class SwarmInstance:
             sets[i].add(j)
             sets[j].add(i)
         return tuple(frozenset(s) for s in sets)
+
+    @cached_property
+    def coupled_sets(self) -> tuple[frozenset[int], ...]:
+        """Coupled neighbours of every device: those sharing a cell or an edge with it.
+
+        Only these can change a device's part of Φ, so they are the only devices worth
+        talking to or observing (issue 17: nobody pays to learn about an uncoupled neighbour).
+        """
+        sets: list[set[int]] = [set() for _ in self.devices]
+        for i, j in self.coupled_pairs():
+            sets[i].add(j)
+            sets[j].add(i)
+        return tuple(frozenset(s) for s in sets)
+
+    def distance_m(self, i: int, j: int) -> float:
+        """Distance between devices ``i`` and ``j`` in metres (positions × ``radio.area_m``)."""
+        (xi, yi), (xj, yj) = self.devices[i].position, self.devices[j].position
+        return self.radio.area_m * ((xi - xj) ** 2 + (yi - yj) ** 2) ** 0.5
 
     @cached_property
     def subtasks_of(self) -> tuple[tuple[int, ...], ...]:
@@ -227,7 +278,11 @@ class SwarmInstance:
 
     def planning_harvest(self, device: int) -> tuple[int, ...]:
         """Derated forecast ``floor(forecast / (1 + forecast_error))`` that planners use."""
-        return derate(self.devices[device].forecast, self.forecast_error)
+        return self._planning[device]
+
+    @cached_property
+    def _planning(self) -> tuple[tuple[int, ...], ...]:
+        return tuple(derate(d.forecast, self.forecast_error) for d in self.devices)
 
     def coupled_pairs(self) -> set[tuple[int, int]]:
         """Device pairs joined by an edge or a shared cell (each as ``(min, max)``)."""
@@ -299,6 +354,7 @@ def validate_instance(inst: SwarmInstance) -> None:
     if not 0 <= inst.forecast_error < 10:
         _fail("forecast_error", "must be in [0, 10)", "give a relative bound such as 0.1")
     _validate_idle_survival(inst)
+    _validate_radio(inst.radio)
     known = set(inst.neighbours)
     missing = sorted(inst.coupled_pairs() - known)
     if missing:
@@ -315,8 +371,8 @@ def _validate_device(i: int, d: Device, H: int) -> None:
         _fail(f"{path}.id", f"id {d.id} differs from its position {i}", "number devices 0..N-1")
     if not (0 <= d.e_min <= d.e0 <= d.e_max):
         _fail(path, "needs 0 ≤ e_min ≤ e0 ≤ e_max", "fix the storage bounds or initial level")
-    if d.idle < 0 or d.tx_energy_per_kib < 0 or d.obs_energy < 0:
-        _fail(path, "idle, tx_energy_per_kib and obs_energy must be ≥ 0", "use integers ≥ 0")
+    if d.idle < 0 or d.obs_energy < 0:
+        _fail(path, "idle and obs_energy must be ≥ 0", "use integers ≥ 0")
     for name in ("harvest", "forecast"):
         series = getattr(d, name)
         if len(series) != H or any(v < 0 for v in series):
@@ -350,6 +406,12 @@ def _validate_cell(c: int, cell: Cell, inst: SwarmInstance) -> None:
     for n, k in enumerate(cell.sensors):
         if not 0 <= k < len(inst.subtasks) or inst.subtasks[k].kind != "sense":
             _fail(f"{path}.sensors[{n}]", f"{k} is not a sensing subtask", "list sense subtasks")
+
+
+def _validate_radio(radio: Radio) -> None:
+    values = (radio.e_elec_nj, radio.e_amp_pj, radio.header_bytes, radio.ack_bytes)
+    if min(values) < 0 or radio.area_m <= 0 or radio.unit_mj <= 0:
+        _fail("radio", "energies and sizes must be ≥ 0, area_m and unit_mj > 0", "fix the radio")
 
 
 def _validate_idle_survival(inst: SwarmInstance) -> None:

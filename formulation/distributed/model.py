@@ -11,6 +11,11 @@ fixed subtask downstream of the free device gets a completion variable ``z`` (it
 if its inputs do), so the local objective is exactly the part of Φ (:mod:`.plan`) the free
 device can change: its marginal contribution.
 
+**Receding horizon.** With ``start_slot = t0`` the model plans slots ``t0..H−1`` from the
+device's true ``store`` at the start of ``t0``: a free device's subtasks that started before
+``t0`` are *committed* (their draw and occupancy are constants), the others may start only at
+``t ≥ t0``. ``reserve`` sets energy aside per slot (overhead still to be spent).
+
 Variables: ``x[k,t]`` binary, k starts in t; ``a[k,t] = Σ_{τ=t−d_k+1..t} x[k,τ]`` (an
 expression); ``b[i,t]`` store at the start of slot t; ``s[i,t] ≥ 0`` spilled harvest;
 ``y[c,t]`` binary, cell c covered in t; ``z[g]`` binary, fixed subtask g completes.
@@ -40,6 +45,7 @@ class LinearModel:
     objective: dict[int, int] = field(default_factory=dict)
     x: dict[tuple[int, int], int] = field(default_factory=dict)
     hint: dict[int, int] = field(default_factory=dict)
+    free: frozenset[int] = frozenset()
 
     def var(self, name: str, lb: int, ub: int, integer: bool = True) -> int:
         self.names.append(name)
@@ -61,14 +67,35 @@ class _Scope:
     free: set[int]
     downstream: set[int]
     const_done: list[bool]
+    start_slot: int = 0
+    committed: frozenset[int] = frozenset()
+
+    def starts(self, k: int) -> range:
+        """Start slots of free subtask ``k`` from ``start_slot`` on."""
+        sub = self.inst.subtasks[k]
+        return range(max(sub.release, self.start_slot), sub.deadline - sub.duration + 2)
+
+
+def reserve_per_slot(reserve: int | Sequence[int] | None, start_slot: int, slots: int) -> list[int]:
+    """Reserve as a per-slot list (an integer is set aside in ``start_slot``)."""
+    if reserve is None:
+        return [0] * slots
+    if isinstance(reserve, int):
+        out = [0] * slots
+        out[start_slot] = reserve
+        return out
+    return list(reserve)
 
 
 def build_model(
     inst: SwarmInstance,
     free_devices: Sequence[int] | None = None,
     fixed: Sequence[int | None] | None = None,
-    reserve: Mapping[int, int] | None = None,
+    reserve: Mapping[int, int | Sequence[int]] | None = None,
     hint: Sequence[int | None] | None = None,
+    start_slot: int = 0,
+    store: Mapping[int, int] | None = None,
+    known_done: frozenset[int] = frozenset(),
 ) -> LinearModel:
     """Build the centralised model (``free_devices=None``) or a local one.
 
@@ -79,30 +106,50 @@ def build_model(
     fixed
         Believed start (or ``None``) of every subtask; used for subtasks of other devices.
     reserve
-        Energy set aside at slot 0 per device (communication, observation); default 0.
+        Energy set aside per device (communication, observation): an integer in
+        ``start_slot``, or one value per slot; default 0.
     hint
         A plan to warm-start from (only its free subtasks are used).
+    start_slot
+        First slot planned (receding horizon); own subtasks fixed to a start before it are
+        committed.
+    store
+        Store per free device at the start of ``start_slot`` (default ``e0``).
+    known_done
+        Subtasks known to have completed whatever the beliefs say (a device's own past).
     """
     free_devs = frozenset(range(len(inst.devices)) if free_devices is None else free_devices)
     fixed_plan = list(fixed) if fixed is not None else [None] * len(inst.subtasks)
-    free = {k for i in free_devs for k in inst.subtasks_of[i]}
+    own = {k for i in free_devs for k in inst.subtasks_of[i]}
+    committed = frozenset(k for k in own if (s := fixed_plan[k]) is not None and s < start_slot)
+    free = own - committed
     for k in free:
         fixed_plan[k] = None
     scope = _Scope(
-        inst, free_devs, fixed_plan, free, _downstream(inst, free), completed(inst, fixed_plan)
+        inst,
+        free_devs,
+        fixed_plan,
+        free,
+        _downstream(inst, free),
+        [
+            d or (k in known_done and fixed_plan[k] is not None)
+            for k, d in enumerate(completed(inst, fixed_plan))
+        ],
+        start_slot,
+        committed,
     )
-    m = LinearModel()
+    m = LinearModel(free=frozenset(free))
     _start_variables(m, scope)
     _at_most_once(m, scope)
     _one_at_a_time(m, scope)
-    _battery_balance(m, scope, reserve or {})
+    _battery_balance(m, scope, reserve or {}, store or {})
     z = _fixed_completion(m, scope)
     _precedence_with_lag(m, scope, z)
     _coverage(m, scope, z)
     _utility(m, scope, z)
     if hint is not None:
         for k in free:
-            for t in inst.subtasks[k].starts():
+            for t in scope.starts(k):
                 m.hint[m.x[k, t]] = int(hint[k] == t)
     return m
 
@@ -133,58 +180,80 @@ def _started_by(m: LinearModel, k: int, t: int, starts: range) -> dict[int, int]
 def _start_variables(m: LinearModel, sc: _Scope) -> None:
     """``x[k,t]`` for each free subtask and each start slot of its window (constraint 1)."""
     for k in sorted(sc.free):
-        for t in sc.inst.subtasks[k].starts():
+        for t in sc.starts(k):
             m.x[k, t] = m.var(f"x[{k},{t}]", 0, 1)
 
 
 def _at_most_once(m: LinearModel, sc: _Scope) -> None:
     """Constraint 1: ``Σ_t x[k,t] ≤ 1``."""
     for k in sorted(sc.free):
-        m.add("at_most_once", {m.x[k, t]: 1 for t in sc.inst.subtasks[k].starts()}, "<=", 1)
+        if sc.starts(k):
+            m.add("at_most_once", {m.x[k, t]: 1 for t in sc.starts(k)}, "<=", 1)
+
+
+def _committed_draw(sc: _Scope, i: int, t: int) -> tuple[int, int]:
+    """(subtasks, energy) of device ``i``'s committed subtasks active in slot ``t``."""
+    busy = energy = 0
+    for k in sc.inst.subtasks_of[i]:
+        s = sc.fixed[k]
+        if k in sc.committed and s is not None and s <= t < s + sc.inst.subtasks[k].duration:
+            busy += 1
+            energy += sc.inst.subtasks[k].energy
+    return busy, energy
 
 
 def _one_at_a_time(m: LinearModel, sc: _Scope) -> None:
     """Constraint 3: ``Σ_{k∈K_i} a[k,t] ≤ 1`` (one MCU / radio per device)."""
     for i in sorted(sc.free_devices):
-        for t in range(sc.inst.slots):
+        for t in range(sc.start_slot, sc.inst.slots):
             coeffs: dict[int, int] = {}
             for k in sc.inst.subtasks_of[i]:
                 coeffs.update(_active(m, sc.inst, k, t))
-            if len(coeffs) > 1:
-                m.add("one_at_a_time", coeffs, "<=", 1)
+            busy, _ = _committed_draw(sc, i, t)
+            if len(coeffs) > 1 or (busy and coeffs):
+                m.add("one_at_a_time", coeffs, "<=", max(0, 1 - busy))
 
 
-def _battery_balance(m: LinearModel, sc: _Scope, reserve: Mapping[int, int]) -> None:
+def _battery_balance(
+    m: LinearModel,
+    sc: _Scope,
+    reserve: Mapping[int, int | Sequence[int]],
+    store: Mapping[int, int],
+) -> None:
     """Constraint 2 with brown-out bounds (``instance`` module docstring).
 
-    ``b[i,t] − draw[i,t] ≥ e_min``, ``b[i,t+1] = b[i,t] − draw[i,t] + h[i,t] − s[i,t] ≤ e_max``,
-    ``draw[i,t] = idle_i + Σ_k e_k a[k,t]``, ``b[i,0] = e0_i − reserve_i``, h the derated
-    forecast.
+    ``b[i,t] − r[i,t] − draw[i,t] ≥ e_min``,
+    ``b[i,t+1] = b[i,t] − r[i,t] − draw[i,t] + h[i,t] − s[i,t] ≤ e_max``,
+    ``draw[i,t] = idle_i + Σ_k e_k a[k,t]`` (committed subtasks as constants),
+    ``b[i,t0] = store_i``, r the reserve per slot, h the derated forecast.
     """
-    inst = sc.inst
+    inst, t0 = sc.inst, sc.start_slot
     for i in sorted(sc.free_devices):
         dev = inst.devices[i]
         h = inst.planning_harvest(i)
-        b0 = dev.e0 - reserve.get(i, 0)
-        b = [m.var(f"b[{i},{t}]", dev.e_min, dev.e_max, False) for t in range(inst.slots + 1)]
-        m.add("battery_start", {b[0]: 1}, "==", b0)
-        for t in range(inst.slots):
+        r = reserve_per_slot(reserve.get(i), t0, inst.slots)
+        b = {
+            t: m.var(f"b[{i},{t}]", dev.e_min, dev.e_max, False) for t in range(t0, inst.slots + 1)
+        }
+        m.add("battery_start", {b[t0]: 1}, "==", store.get(i, dev.e0))
+        for t in range(t0, inst.slots):
             draw: dict[int, int] = {}
             for k in inst.subtasks_of[i]:
                 e = inst.subtasks[k].energy
                 for v in _active(m, inst, k, t):
                     draw[v] = e
-            # b[t] − Σ e·a ≥ e_min + idle
+            fixed_draw = dev.idle + r[t] + _committed_draw(sc, i, t)[1]
+            # b[t] − Σ e·a ≥ e_min + idle + reserve + committed draw
             m.add(
                 "no_brown_out",
                 {b[t]: 1, **{v: -c for v, c in draw.items()}},
                 ">=",
-                dev.e_min + dev.idle,
+                dev.e_min + fixed_draw,
             )
             spill = m.var(f"s[{i},{t}]", 0, max(h[t], 0), False)
-            # b[t+1] − b[t] + Σ e·a + s = h − idle
+            # b[t+1] − b[t] + Σ e·a + s = h − idle − reserve − committed draw
             row = {b[t + 1]: 1, b[t]: -1, spill: 1, **draw}
-            m.add("battery_balance", row, "==", h[t] - dev.idle)
+            m.add("battery_balance", row, "==", h[t] - fixed_draw)
 
 
 def _fixed_completion(m: LinearModel, sc: _Scope) -> dict[int, int]:
@@ -203,7 +272,7 @@ def _precedence_with_lag(m: LinearModel, sc: _Scope, z: dict[int, int]) -> None:
         p, k, lag = e.before, e.after, e.lag
         d_p = inst.subtasks[p].duration
         if k in sc.free:
-            starts = inst.subtasks[k].starts()
+            starts = sc.starts(k)
             for t in starts:
                 lhs = _started_by(m, k, t, starts)
                 rhs = _input_ready(m, sc, z, p, t - d_p - lag)
@@ -220,7 +289,7 @@ def _input_ready(
 ) -> tuple[dict[int, int], int]:
     """``[p completed and started by latest_start]`` as (coefficients, constant)."""
     if p in sc.free:
-        return _started_by(m, p, latest_start, sc.inst.subtasks[p].starts()), 0
+        return _started_by(m, p, latest_start, sc.starts(p)), 0
     s_p = sc.fixed[p]
     if s_p is None or s_p > latest_start:
         return {}, 0
@@ -267,7 +336,7 @@ def _utility(m: LinearModel, sc: _Scope, z: dict[int, int]) -> None:
     for k in sorted(sc.free):
         u = inst.subtasks[k].utility
         if u:
-            for t in inst.subtasks[k].starts():
+            for t in sc.starts(k):
                 m.objective[m.x[k, t]] = m.objective.get(m.x[k, t], 0) + u
     for g, v in z.items():
         if inst.subtasks[g].utility:
@@ -277,7 +346,7 @@ def _utility(m: LinearModel, sc: _Scope, z: dict[int, int]) -> None:
 def plan_from_values(m: LinearModel, values: Sequence[float], base: Sequence[int | None]) -> list:
     """Read starts of the free subtasks from solver ``values`` onto a copy of ``base``."""
     plan = list(base)
-    for k, _t in m.x:
+    for k in m.free:
         plan[k] = None
     for (k, t), v in m.x.items():
         if values[v] > 0.5:

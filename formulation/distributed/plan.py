@@ -134,3 +134,26 @@ def local_violations(
     e_min = inst.devices[device].e_min
     out += [f"slot {t}: store {v} < e_min {e_min}" for t, v in enumerate(levels) if v < e_min]
     return out
+
+
+def levels_from(
+    inst: SwarmInstance,
+    device: int,
+    plan: Sequence[int | None],
+    start_slot: int,
+    store: int,
+    reserve: Sequence[int],
+) -> list[int]:
+    """Store after each slot's draw from ``start_slot`` on, planning view (derated forecast).
+
+    ``reserve[t]`` is overhead energy charged in slot ``t`` on top of the plan's draw.
+    """
+    dev = inst.devices[device]
+    draw = draw_per_slot(inst, device, plan)
+    h = inst.planning_harvest(device)
+    b, out = store, []
+    for t in range(start_slot, inst.slots):
+        b -= draw[t] + reserve[t]
+        out.append(b)
+        b = min(dev.e_max, b + h[t])
+    return out

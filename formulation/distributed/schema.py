@@ -15,9 +15,9 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from easdst.errors import InstanceError
-from formulation.distributed.instance import Cell, Device, Edge, Subtask, SwarmInstance
+from formulation.distributed.instance import Cell, Device, Edge, Radio, Subtask, SwarmInstance
 
-FORMAT = "easdst-swarm/1"
+FORMAT = "easdst-swarm/2"
 
 
 class _Strict(BaseModel):
@@ -33,8 +33,16 @@ class DeviceModel(_Strict):
     harvest: list[int] = Field(description="true harvest per slot")
     forecast: list[int] = Field(description="harvest forecast per slot (what planners see)")
     position: tuple[float, float] = (0.0, 0.0)
-    tx_energy_per_kib: int = Field(1, ge=0)
-    obs_energy: int = Field(1, ge=0)
+    obs_energy: int = Field(1, ge=0, description="energy units per observation of a neighbour")
+
+
+class RadioModel(_Strict):
+    e_elec_nj: float = Field(50.0, ge=0, description="electronics energy per bit (nJ)")
+    e_amp_pj: float = Field(100.0, ge=0, description="amplifier energy per bit and m² (pJ)")
+    header_bytes: int = Field(17, ge=0, description="PHY + MAC header and FCS per frame")
+    ack_bytes: int = Field(11, ge=0, description="acknowledgement frame size")
+    area_m: float = Field(100.0, gt=0, description="side of the unit square in metres")
+    unit_mj: float = Field(1.0, gt=0, description="millijoules per energy unit")
 
 
 class SubtaskModel(_Strict):
@@ -61,10 +69,11 @@ class CellModel(_Strict):
 
 
 class SwarmInstanceModel(_Strict):
-    format: str = Field(FORMAT, pattern="^easdst-swarm/1$")
+    format: str = Field(FORMAT, pattern="^easdst-swarm/2$")
     name: str = "swarm"
     slots: int = Field(ge=1)
     forecast_error: float = Field(0.0, ge=0)
+    radio: RadioModel | None = None
     devices: list[DeviceModel] = Field(min_length=1)
     subtasks: list[SubtaskModel]
     edges: list[EdgeModel] = []
@@ -80,6 +89,13 @@ def swarm_json_schema() -> dict[str, Any]:
 
 def instance_from_dict(data: Any, *, file: str | None = None) -> SwarmInstance:
     """Validate ``data`` and build the instance; errors name ``file`` and the field path."""
+    if isinstance(data, dict) and data.get("format") == "easdst-swarm/1":
+        raise InstanceError(
+            "format easdst-swarm/1 charged a flat cost per KiB; /2 uses a radio model",
+            file=file,
+            field="format",
+            fix="regenerate with `easdst swarm generate` (or drop tx_energy_per_kib, add radio)",
+        )
     try:
         m = SwarmInstanceModel.model_validate(data)
     except ValidationError as exc:
@@ -94,6 +110,7 @@ def instance_from_dict(data: Any, *, file: str | None = None) -> SwarmInstance:
         return SwarmInstance(
             slots=m.slots,
             forecast_error=m.forecast_error,
+            radio=Radio(**m.radio.model_dump()) if m.radio is not None else Radio(),
             name=m.name,
             devices=tuple(
                 Device(
@@ -120,6 +137,7 @@ def instance_to_dict(inst: SwarmInstance) -> dict[str, Any]:
         "name": inst.name,
         "slots": inst.slots,
         "forecast_error": inst.forecast_error,
+        "radio": vars(inst.radio).copy(),
         "devices": [
             {
                 "id": d.id,
@@ -130,7 +148,6 @@ def instance_to_dict(inst: SwarmInstance) -> dict[str, Any]:
                 "harvest": list(d.harvest),
                 "forecast": list(d.forecast),
                 "position": list(d.position),
-                "tx_energy_per_kib": d.tx_energy_per_kib,
                 "obs_energy": d.obs_energy,
             }
             for d in inst.devices

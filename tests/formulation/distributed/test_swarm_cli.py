@@ -20,7 +20,7 @@ QUICK = paths.BENCH / "swarm-quick.toml"
 
 TINY = """
 name = "tiny"
-methods = [["full", "mgm"], ["sensing", "dsa"]]
+methods = [["full", "mgm"], ["event", "dsa"]]
 [instances]
 devices = 3
 slots = 16
@@ -87,11 +87,67 @@ def test_cli_generate_then_solve_centralised_and_distributed(tmp_path, capsys):
     assert json.loads(out.read_text())["trace"][0]["round"] == 0
 
 
+def _recheck_batteries(result: dict) -> int:
+    """Re-derive every device's store from the result JSON alone; return the slots checked."""
+    draw: dict[int, list[int]] = {}
+    for d in result["devices"]:
+        draw[d["id"]] = [d["idle"]] * len(d["harvest"])
+    for sub, start in zip(result["subtasks"], result["plan"], strict=True):
+        if start is not None:
+            for t in range(start, start + sub["duration"]):
+                draw[sub["device"]][t] += sub["energy"]
+    checked = 0
+    for d in result["devices"]:
+        assert draw[d["id"]] == d["draw"]
+        assert sum(d["overhead"]) == d["overhead_energy"]
+        b = d["e0"]
+        for t, h in enumerate(d["harvest"]):
+            b -= d["overhead"][t] + draw[d["id"]][t]
+            assert d["e_min"] <= b == d["store_after_draw"][t]
+            b = min(d["e_max"], b + h)
+            checked += 1
+    return checked
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--method", "full", "--rule", "mgm2", "--loss", "0.1"],
+        ["--method", "sensing", "--rule", "dsa"],
+        ["--method", "event", "--rule", "maxsum", "--mode", "offline"],
+    ],
+)
+def test_each_battery_can_be_rechecked_from_the_cli_json_alone(tmp_path, argv):
+    path, out = tmp_path / "s.json", tmp_path / "r.json"
+    main(
+        ["swarm", "generate", "--devices", "5", "--slots", "24", "--coupling", "1", "-o", str(path)]
+    )
+    main(["swarm", "solve", str(path), *argv, "-o", str(out)])
+    result = json.loads(out.read_text())
+    assert result["overhead_energy"] == sum(result["overhead_per_device"]) > 0
+    assert [d["overhead_energy"] for d in result["devices"]] == result["overhead_per_device"]
+    assert _recheck_batteries(result) == 5 * 24
+
+
+def test_cli_json_reports_suppressed_messages_when_the_budget_binds(tmp_path, capsys):
+    path, out = tmp_path / "s.json", tmp_path / "r.json"
+    main(
+        ["swarm", "generate", "--devices", "4", "--slots", "24", "--coupling", "1", "--seed", "2"]
+        + ["--unit-mj", "0.0005", "-o", str(path)]
+    )
+    main(["swarm", "solve", str(path), "--method", "full", "--mode", "offline", "-o", str(out)])
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["suppressed"] > 0 and summary["suppressed_by_kind"]["plan"] > 0
+    assert _recheck_batteries(json.loads(out.read_text())) == 4 * 24
+
+
 def test_unknown_method_is_a_user_error(tmp_path):
     path = tmp_path / "s.json"
     save_instance(generate(devices=2, slots=16, seed=1), path)
     assert _exit_code(["swarm", "solve", str(path), "--method", "telepathy"]) == 2
-    assert _exit_code(["swarm", "solve", str(path), "--method", "none", "--rule", "mgm"]) == 2
+    assert _exit_code(["swarm", "solve", str(path), "--method", "none", "--rule", "gossip"]) == 2
+    argv = ["--method", "sensing", "--mode", "offline"]
+    assert _exit_code(["swarm", "solve", str(path), *argv]) == 2
 
 
 def test_bad_study_config_is_reported_before_anything_runs(tmp_path):
@@ -116,8 +172,7 @@ def test_study_writes_one_store_row_per_run_and_the_report(tmp_path):
         rows = conn.execute("SELECT method, gap, brownouts, bytes FROM runs").fetchall()
     assert len(rows) == len(refs) + len(runs)
     assert all(r[2] == 0 for r in rows)
-    assert {r[0] for r in rows} == {"centralised", "full", "sensing", "periodic"}
-    assert [r[3] for r in rows if r[0] == "sensing"] == [0]
+    assert {r[0] for r in rows} == {"centralised", "full", "event", "periodic"}
     for name in ("summary.md", "summary.csv", "trace.csv", "gap_vs_bytes.png", "sweeps.png"):
         assert (out / name).stat().st_size > 0
     header = (out / "trace.csv").read_text().splitlines()[0]
