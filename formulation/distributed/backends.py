@@ -99,8 +99,8 @@ def _solve_cpsat(
         status = "time_limit"
     elif code == cp_model.INFEASIBLE:
         return SolveOutcome("infeasible", None, None, (), elapsed)
-    else:
-        return SolveOutcome("time_limit", None, None, (), elapsed)
+    else:  # no solution in time; CP-SAT's bound is still valid
+        return SolveOutcome("time_limit", None, solver.best_objective_bound, (), elapsed)
     values = tuple(float(solver.value(x)) for x in v)
     return SolveOutcome(
         status, int(round(solver.objective_value)), solver.best_objective_bound, values, elapsed

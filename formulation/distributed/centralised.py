@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from formulation.distributed.backends import solve_model
 from formulation.distributed.instance import SwarmInstance
+from formulation.distributed.local import apply_row, best_row, device_plans, evaluate
 from formulation.distributed.model import build_model, plan_from_values
 from formulation.distributed.plan import Plan, empty_plan, local_violations, score
 
@@ -37,15 +38,21 @@ class CentralisedResult:
 
 
 def solve_centralised(
-    inst: SwarmInstance, solver: str = "cpsat", time_limit: float = 60.0
+    inst: SwarmInstance, solver: str = "cpsat", time_limit: float = 60.0, warm_start: bool = True
 ) -> CentralisedResult:
-    """Solve the centralised time-indexed model with ``"cpsat"`` or ``"milp"`` (HiGHS)."""
-    m = build_model(inst)
+    """Solve the centralised time-indexed model with ``"cpsat"`` or ``"milp"`` (HiGHS).
+
+    With ``warm_start`` CP-SAT starts from :func:`independent_plan` (feasible for the
+    centralised model), so at a time limit it returns at least that plan and a valid bound.
+    """
+    start = independent_plan(inst) if warm_start else empty_plan(inst)
+    m = build_model(inst, hint=start if warm_start else None)
     out = solve_model(m, solver, time_limit=time_limit)
     if out.objective is None:
-        # The empty plan is always feasible (idle draw is part of the data, so only a
-        # device that browns out while idle makes the model infeasible).
-        plan = empty_plan(inst)
+        # The start plan is feasible (the empty plan always is: idle draw is part of the
+        # data, so only a device that browns out while idle makes the model infeasible).
+        plan = start
+        assert all(not local_violations(inst, i, plan) for i in range(len(inst.devices)))
         objective = score(inst, plan).objective
         bound = out.bound if out.bound is not None else float("inf")
         return CentralisedResult(
@@ -63,3 +70,18 @@ def solve_centralised(
     return CentralisedResult(
         solver, out.status, out.objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
     )
+
+
+def independent_plan(inst: SwarmInstance) -> Plan:
+    """Every device's best plan believing its neighbours idle (enumerated; idle if too many).
+
+    A device never plans a subtask whose cross-device input it believes absent, so the plan
+    meets every coupling constraint: a feasible start for the centralised model.
+    """
+    plan: list[int | None] = list(empty_plan(inst))
+    for i in range(len(inst.devices)):
+        dp = device_plans(inst, i, plan, 0, inst.devices[i].e0, [0] * inst.slots)
+        if dp is not None and len(dp.plans):
+            values = evaluate(inst, dp.free, dp.plans, plan)
+            plan = apply_row(dp, best_row(values), plan)
+    return tuple(plan)

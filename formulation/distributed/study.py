@@ -7,14 +7,18 @@ with ``--resume``. Config (``bench/swarm-*.toml``; every key optional except
 ``[instances].seeds``)::
 
     name = "swarm-quick"
-    methods = [["full", "mgm"], ["full", "dsa"], ["event", "mgm"], ["sensing", "dsa"]]
+    methods = [["full", "mgm"], ["full", "dsa"], ["event", "mgm2"], ["sensing", "maxsum"],
+               ["full", "mgm", "offline"]]   # [observation, rule] or [.., .., mode]
     [instances]     # generator knobs (formulation.distributed.generator.generate), plus seeds
-    devices = 4
+    devices = [10, 20]   # one integer or a grid of device counts
+    degree = 4           # mean neighbours: radius = sqrt(degree / (π N)) (else `radius`)
     seeds = [1, 2]
-    [centralised]   # solver = "cpsat" | "milp", time_limit (s)
-    [algorithm]     # MethodConfig fields shared by every method (max_rounds, period, ...)
+    [centralised]   # solver = "cpsat" | "milp", time_limit (s), reference =
+                    # "clairvoyant" (true harvest: a bound for every method) | "forecast"
+    [algorithm]     # MethodConfig fields shared by every method (mode, max_rounds, loss, ...)
     [sweep]         # period = [...] (periodic/mgm), sensing_noise = [...] (sensing/dsa),
-                    # forecast_error = [...] (every method, instances regenerated)
+                    # forecast_error = [...] (every method, instances regenerated),
+                    # loss = [...] (every method, same instances)
 
 Phase 1 solves the centralised reference of every instance, phase 2 runs every distributed
 case; each finished run is one row in ``DIR/runs.sqlite`` at once. Cases are
@@ -26,8 +30,10 @@ the same numbers; only the wall times differ.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
-from dataclasses import fields
+import math
+from dataclasses import fields, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -59,7 +65,8 @@ class InstanceKnobs(_Block):
     shared by every instance, and the generator seeds (one instance each)."""
 
     seeds: list[StrictInt] = Field(min_length=1)
-    devices: int | None = None
+    devices: int | list[int] | None = None
+    degree: float | None = Field(default=None, gt=0)
     slots: int | None = None
     subtasks_per_device: int | None = None
     coupling: float | None = None
@@ -67,11 +74,27 @@ class InstanceKnobs(_Block):
     forecast_error: float | None = None
     profile: str | None = None
     radius: float | None = None
-    tx_energy_per_kib: int | None = None
     obs_energy: int | None = None
+    area_m: float | None = None
+    unit_mj: float | None = None
 
     def knobs(self) -> dict[str, Any]:
-        return self.model_dump(exclude={"seeds"}, exclude_none=True)
+        return self.model_dump(exclude={"seeds", "devices", "degree"}, exclude_none=True)
+
+    def device_grid(self) -> list[int | None]:
+        if self.devices is None:
+            return [None]
+        return [self.devices] if isinstance(self.devices, int) else list(self.devices)
+
+    def generator(self, devices: int | None, seed: int) -> dict[str, Any]:
+        """Generator arguments of one instance (the radius follows ``degree`` if given)."""
+        gen = {**self.knobs(), "seed": seed}
+        if devices is not None:
+            gen["devices"] = devices
+        if self.degree is not None:
+            n = devices if devices is not None else 6
+            gen["radius"] = round(math.sqrt(self.degree / (math.pi * n)), 6)
+        return gen
 
 
 class CentralisedBlock(_Block):
@@ -79,6 +102,7 @@ class CentralisedBlock(_Block):
 
     solver: Literal["cpsat", "milp"] = "cpsat"
     time_limit: float = Field(default=60.0, gt=0)
+    reference: Literal["clairvoyant", "forecast"] = "clairvoyant"
 
 
 class SweepBlock(_Block):
@@ -87,6 +111,7 @@ class SweepBlock(_Block):
     period: list[StrictInt] = Field(default_factory=list)
     sensing_noise: list[float] = Field(default_factory=list)
     forecast_error: list[float] = Field(default_factory=list)
+    loss: list[float] = Field(default_factory=list)
 
 
 class SwarmStudyConfig(_Block):
@@ -94,7 +119,9 @@ class SwarmStudyConfig(_Block):
     :class:`~formulation.distributed.algorithm.MethodConfig` fields shared by every method."""
 
     name: str = "swarm"
-    methods: list[tuple[str, str]] = Field(default_factory=lambda: list(DEFAULT_METHODS))
+    methods: list[tuple[str, ...]] = Field(
+        default_factory=lambda: [tuple(m) for m in DEFAULT_METHODS]
+    )
     instances: InstanceKnobs
     centralised: CentralisedBlock = Field(default_factory=CentralisedBlock)
     algorithm: dict[str, Any] = Field(default_factory=dict)
@@ -112,45 +139,58 @@ class SwarmStudyConfig(_Block):
 
 def cases(cfg: SwarmStudyConfig) -> tuple[list[dict], list[dict]]:
     """Expand a config into centralised cases and distributed cases (plain dicts)."""
-    knobs, seeds = cfg.instances.knobs(), cfg.instances.seeds
+    seeds = cfg.instances.seeds
     algo = dict(cfg.algorithm)
     central = cfg.centralised.model_dump()
     refs: list[dict] = []
     runs: list[dict] = []
 
-    def add_instance(seed: int, sweep_name: str, value: float | None, extra: dict) -> dict:
-        gen = {**knobs, **extra, "seed": seed}
+    def add_instance(
+        n: int | None, seed: int, sweep_name: str, value: float | None, extra: dict
+    ) -> dict:
+        gen = {**cfg.instances.generator(n, seed), **extra}
         key = {"generator": gen, "sweep": sweep_name, "sweep_value": value}
         refs.append({**key, "centralised": central, "study": cfg.name})
         return key
 
-    def add_run(key: dict, obs: str, rule: str, extra: dict) -> None:
+    def add_run(key: dict, method: tuple, extra: dict) -> None:
+        if len(method) not in (2, 3):
+            raise ValueError(f"method {list(method)} is not [observation, rule(, mode)]")
+        obs, rule, *mode = method
         params = {**algo, **extra, "observation": obs, "rule": rule}
+        if mode:
+            params["mode"] = mode[0]
+        params.setdefault("seed", key["generator"]["seed"])
         MethodConfig(**params)  # validate now
         runs.append({**key, "method": params, "study": cfg.name})
 
-    for seed in seeds:
-        base = add_instance(seed, "base", None, {})
-        for obs, rule in cfg.methods:
-            add_run(base, obs, rule, {})
+    for n, seed in itertools.product(cfg.instances.device_grid(), seeds):
+        base = add_instance(n, seed, "base", None, {})
+        for method in cfg.methods:
+            add_run(base, method, {})
+        for loss in cfg.sweep.loss:
+            for method in cfg.methods:
+                add_run(
+                    {**base, "sweep": "loss", "sweep_value": float(loss)}, method, {"loss": loss}
+                )
         for p in cfg.sweep.period:
             add_run(
                 {**base, "sweep": "period", "sweep_value": float(p)},
-                "periodic",
-                "mgm",
+                ("periodic", "mgm"),
                 {"period": int(p)},
             )
         for eps in cfg.sweep.sensing_noise:
             add_run(
                 {**base, "sweep": "sensing_noise", "sweep_value": float(eps)},
-                "sensing",
-                "dsa",
+                ("sensing", "dsa"),
                 {"sensing_noise": float(eps)},
             )
         for err in cfg.sweep.forecast_error:
-            key = add_instance(seed, "forecast_error", float(err), {"forecast_error": float(err)})
-            for obs, rule in cfg.methods:
-                add_run(key, obs, rule, {})
+            key = add_instance(
+                n, seed, "forecast_error", float(err), {"forecast_error": float(err)}
+            )
+            for method in cfg.methods:
+                add_run(key, method, {})
     return refs, runs
 
 
@@ -160,7 +200,8 @@ def case_key(case: dict) -> str:
     digest = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
     method = case.get("method")
     label = f"{method['observation']}/{method['rule']}" if method else "centralised"
-    return f"seed{case['generator']['seed']}|{case['sweep']}|{label}|{digest}"
+    n = case["generator"].get("devices", "")
+    return f"n{n}|seed{case['generator']['seed']}|{case['sweep']}|{label}|{digest}"
 
 
 def _instance_row(case: dict, inst) -> dict:
@@ -180,7 +221,8 @@ def run_reference(case: dict) -> dict:
     """Phase 1: the centralised optimum (or bound) of one instance."""
     inst = generate(**case["generator"])
     c = case["centralised"]
-    res = solve_centralised(inst, c.get("solver", "cpsat"), float(c.get("time_limit", 60.0)))
+    planned = clairvoyant(inst) if c.get("reference", "clairvoyant") == "clairvoyant" else inst
+    res = solve_centralised(planned, c.get("solver", "cpsat"), float(c.get("time_limit", 60.0)))
     ex = execute(inst, res.plan)
     # What a coordinator would need (reported, not charged): every device uploads its data,
     # the coordinator returns every plan.
@@ -207,6 +249,7 @@ def run_reference(case: dict) -> dict:
         "method": "centralised",
         "rule": res.solver,
         "label": f"centralised/{res.solver}",
+        "mode": c.get("reference", "clairvoyant"),
         "status": res.status,
         "objective": ex.objective,
         "reference": res.bound,
@@ -229,6 +272,12 @@ def run_reference(case: dict) -> dict:
     }
 
 
+def clairvoyant(inst):
+    """The instance with the true harvest as its forecast: its optimum bounds every method."""
+    devices = tuple(replace(d, forecast=d.harvest) for d in inst.devices)
+    return replace(inst, devices=devices, forecast_error=0.0)
+
+
 def _device_payload(inst, i: int) -> tuple[tuple[int, int], ...]:
     """A device's data as integer pairs (forecast per slot, subtask fields) for byte counting."""
     pairs = [(t, h) for t, h in enumerate(inst.planning_harvest(i))]
@@ -243,12 +292,15 @@ def run_case(case: dict, reference: float) -> dict:
     inst = generate(**case["generator"])
     cfg = MethodConfig(**case["method"])
     res = run_distributed(inst, cfg)
-    ex = execute(inst, res.plan, res.overhead)
+    ex = res.execution
+    per_device_round = [t for t in res.solve_times]
     return {
         **_instance_row(case, inst),
         "method": cfg.observation,
         "rule": cfg.rule,
-        "label": cfg.label,
+        "label": cfg.label if cfg.mode == "online" else f"{cfg.label}/offline",
+        "mode": cfg.mode,
+        "loss": cfg.loss,
         "status": "converged" if res.converged else "round_cap",
         "objective": ex.objective,
         "reference": reference,
@@ -256,17 +308,26 @@ def run_case(case: dict, reference: float) -> dict:
         "messages": sum(res.messages.values()),
         "plan_messages": res.messages["plan"],
         "gain_messages": res.messages["gain"],
+        "messages_by_kind": res.messages,
         "bytes": sum(res.bytes.values()),
+        "frame_bytes": res.frame_bytes,
+        "suppressed": res.suppressed + res.suppressed_rx,
+        "suppressed_by_kind": res.suppressed_by_kind,
+        "lost": res.lost,
         "rounds": res.rounds,
+        "negotiations": res.epochs,
         "staleness": res.staleness,
         "belief_error": res.belief_error,
         "overhead_energy": int(sum(res.overhead)),
+        "overhead_per_device": res.overhead,
         "observations": res.obs_count,
         "brownouts": ex.brownouts,
         "dropped": ex.dropped,
         "solve_s": res.wall_s,
-        "local_solve_median_s": float(np.median(res.solve_times)),
-        "local_solve_max_s": float(np.max(res.solve_times)),
+        "round_s": float(np.mean(res.round_times)) if res.round_times else 0.0,
+        "bytes_per_round": sum(res.bytes.values()) / max(res.rounds, 1),
+        "local_solve_median_s": float(np.median(per_device_round)),
+        "local_solve_max_s": float(np.max(per_device_round)),
         "trace": res.trace,
     }
 
