@@ -31,9 +31,11 @@ class CentralisedResult:
 
     @property
     def gap(self) -> float:
-        """Relative gap ``(bound − objective) / bound`` (0 when proven optimal)."""
+        """Relative gap ``(bound − objective) / bound`` (0 when proven optimal, 1 without bound)."""
         if self.status == "optimal" or self.bound <= 0:
             return 0.0
+        if self.bound == float("inf"):
+            return 1.0
         return max(0.0, (self.bound - self.objective) / self.bound)
 
 
@@ -54,7 +56,7 @@ def solve_centralised(
         plan = start
         assert all(not local_violations(inst, i, plan) for i in range(len(inst.devices)))
         objective = score(inst, plan).objective
-        bound = out.bound if out.bound is not None else float("inf")
+        bound = _valid_bound(out.bound, objective)
         return CentralisedResult(
             solver, out.status, objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
         )
@@ -64,12 +66,26 @@ def solve_centralised(
         if bad:
             raise AssertionError(f"{solver} plan breaks device {i}: {bad[0]}")
     phi = score(inst, plan)
-    if phi.objective != out.objective or phi.dropped:
+    # At a time limit a cover variable y may sit at 0 under a covered slot, so the model
+    # objective can only under-count Φ; at the optimum they are equal.
+    if (
+        phi.dropped
+        or phi.objective < out.objective
+        or (out.status == "optimal" and phi.objective != out.objective)
+    ):
         raise AssertionError(f"{solver} objective {out.objective} but Φ(plan) = {phi}")
-    bound = float(out.objective) if out.status == "optimal" else float(out.bound or 0.0)
+    objective = phi.objective
+    if out.status != "optimal" and score(inst, start).objective > objective:
+        plan, objective = start, score(inst, start).objective
+    bound = float(objective) if out.status == "optimal" else _valid_bound(out.bound, objective)
     return CentralisedResult(
-        solver, out.status, out.objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
+        solver, out.status, objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
     )
+
+
+def _valid_bound(bound: float | None, objective: int) -> float:
+    """CP-SAT's bound, or ``inf`` when it has none yet (it can report 0 before its first LP)."""
+    return float(bound) if bound is not None and bound >= objective else float("inf")
 
 
 def independent_plan(inst: SwarmInstance) -> Plan:

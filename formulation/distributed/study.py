@@ -304,7 +304,7 @@ def run_case(case: dict, reference: float) -> dict:
         "status": "converged" if res.converged else "round_cap",
         "objective": ex.objective,
         "reference": reference,
-        "gap": (reference - ex.objective) / reference if reference > 0 else 0.0,
+        "gap": _gap(reference, ex.objective),
         "messages": sum(res.messages.values()),
         "plan_messages": res.messages["plan"],
         "gain_messages": res.messages["gain"],
@@ -330,6 +330,13 @@ def run_case(case: dict, reference: float) -> dict:
         "local_solve_max_s": float(np.max(per_device_round)),
         "trace": res.trace,
     }
+
+
+def _gap(reference: float, objective: int) -> float | None:
+    """``(reference − objective) / reference``; ``None`` without a finite reference."""
+    if not math.isfinite(reference):
+        return None
+    return (reference - objective) / reference if reference > 0 else 0.0
 
 
 def _ref_key(case: dict) -> str:

@@ -196,3 +196,23 @@ def test_dask_cluster_and_in_process_give_the_same_numbers(tmp_path):
         return sorted(tuple(r[k] for k in keys) for r in rows)
 
     assert numbers(1) == numbers(2)
+
+
+def test_report_lists_suppressed_messages_when_a_budget_binds(tmp_path):
+    from formulation.distributed.report import aggregate
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        TINY.replace("coupling = 1.0", "coupling = 1.0\nunit_mj = 0.0005").replace(
+            "[sweep]\nperiod = [2]", ""
+        )
+    )
+    out = tmp_path / "out"
+    main(["swarm", "compare", str(cfg), "-o", str(out)])
+    with open(out / "summary.csv") as fh:
+        header = fh.readline().strip().split(",")
+    assert "suppressed" in header and "lost" in header
+    full = [a for a in aggregate(swarm_rows(out / "runs.sqlite")) if a["label"] == "full/mgm"]
+    assert full and full[0]["suppressed"] > 0
+    table = (out / "summary.md").read_text()
+    assert "suppressed" in table.splitlines()[2]
