@@ -272,7 +272,7 @@ def _plot_scaling(rows: list[dict], path: Path) -> Path:
             by_label[a["label"]].append(a)
     spec = (
         ("round_s", "wall time per round (s)"),
-        ("local_solve", "local solve per device (ms, median)"),
+        ("local_solve", "local solve per device (ms, median, cached incl.)"),
         ("bytes_per_round", "payload bytes per round"),
     )
     medians: dict[tuple, list] = defaultdict(list)
@@ -304,6 +304,8 @@ def _plot_scaling(rows: list[dict], path: Path) -> Path:
         ax.set_ylabel(name)
         ax.set_xscale("log")
         ax.set_yscale("symlog" if name.startswith("payload") else "log")
+        if name.startswith("payload"):
+            ax.set_ylim(bottom=0)  # sensing/none with DSA send nothing
         ax.grid(alpha=0.3)
     axes[2].legend(fontsize=5, ncol=2)
     fig.suptitle("Scaling with the number of devices (means over seeds)")
