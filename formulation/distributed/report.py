@@ -6,7 +6,8 @@ Files written into the output directory:
   per-device overhead are in the run store);
 - ``summary.md``: per device count, sweep point and method, the mean over seeds with its 95 %
   interval (Student t, ``mean ± t · s / √n``) of gap, bytes, messages, suppressed and lost
-  frames, overhead, rounds, staleness, belief error, brown-outs, drops and times;
+  frames, overhead (the fleet's, and the dearest device's own), rounds, staleness, belief
+  error, brown-outs, drops and times;
 - ``trace.csv``: the per-round trace of every distributed run (pyDCOP's ``--run_metrics``
   shape, plus slot, suppressed and lost);
 - ``gap_vs_bytes.png``: mean gap against mean bytes per method with 95 % intervals on both
@@ -71,6 +72,7 @@ SUMMARY_COLUMNS = (
     "suppressed",
     "lost",
     "overhead_energy",
+    "overhead_device_max",
     "rounds",
     "staleness",
     "belief_error",
@@ -105,6 +107,9 @@ def mean_ci(values: list) -> tuple[float, float]:
 def _value(row: dict, column: str):
     if column == "gap_pct":
         return None if row.get("gap") is None else 100.0 * row["gap"]
+    if column == "overhead_device_max":  # the dearest device's own overhead (units)
+        per_device = row.get("overhead_per_device")
+        return max(per_device) if per_device else None
     return row.get(column)
 
 

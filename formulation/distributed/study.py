@@ -21,10 +21,12 @@ with ``--resume``. Config (``bench/swarm-*.toml``; every key optional except
                     # loss = [...] (every method, same instances)
 
 Phase 1 solves the centralised reference of every instance, phase 2 runs every distributed
-case; each finished run is one row in ``DIR/runs.sqlite`` at once. Cases are
-pure functions of their description (seeded DSA and noise, single-worker CP-SAT bounded by
-deterministic time), so ``--workers 1`` (in process) and a ``distributed.LocalCluster`` give
-the same numbers; only the wall times differ.
+case; each finished run is one row in ``DIR/runs.sqlite`` at once. Distributed cases are
+pure functions of their description (seeded DSA, offers, asynchrony, loss and noise; exact
+enumerated local solves), so ``--workers 1`` (in process) and a ``distributed.LocalCluster``
+give the same numbers. The centralised reference runs CP-SAT under a *wall-clock*
+``time_limit``: where it proves optimality the reference is exact, elsewhere its bound (and so
+every gap) can depend on the machine's load.
 """
 
 from __future__ import annotations
