@@ -30,6 +30,19 @@ def generate_cmd(
     coupling: float = typer.Option(
         0.5, help="probability a neighbour pair is coupled", callback=finite(low=0, high=1)
     ),
+    obs_energy: int = typer.Option(
+        5, help="energy units per observation of a neighbour", min=0, max=10**9
+    ),
+    area_m: float = typer.Option(
+        100.0,
+        help="side of the square in metres (radio distances)",
+        callback=finite(low=0, open_low=True, high=1e7),
+    ),
+    unit_mj: float = typer.Option(
+        1.0,
+        help="millijoules per energy unit (radio pricing)",
+        callback=finite(low=0, open_low=True, high=1e9),
+    ),
     harvest: float = typer.Option(1.0, help="harvest scale", callback=finite(low=0, high=1e6)),
     forecast_error: float = typer.Option(
         0.0, help="relative forecast error bound", callback=finite(low=0, high=10)
@@ -50,7 +63,18 @@ def generate_cmd(
     from formulation.distributed.schema import save_instance
 
     inst = generate(
-        devices, slots, subtasks, coupling, harvest, forecast_error, seed, profile, radius
+        devices,
+        slots,
+        subtasks,
+        coupling,
+        harvest,
+        forecast_error,
+        seed,
+        profile,
+        radius,
+        obs_energy=obs_energy,
+        area_m=area_m,
+        unit_mj=unit_mj,
     )
     save_instance(inst, output)
     typer.echo(
@@ -75,26 +99,55 @@ def solve_cmd(
         help="centralised, full, periodic, event, sensing or none",
         callback=choice("centralised", "full", "periodic", "event", "sensing", "none"),
     ),
-    rule: str = typer.Option("mgm", help="update rule: mgm or dsa", callback=choice("mgm", "dsa")),
+    rule: str = typer.Option(
+        "mgm",
+        help="update rule: mgm, dsa, mgm2 or maxsum",
+        callback=choice("mgm", "dsa", "mgm2", "maxsum"),
+    ),
+    mode: str = typer.Option(
+        "online",
+        help="online (receding horizon) or offline",
+        callback=choice("online", "offline"),
+    ),
+    replan_every: int = typer.Option(6, help="slots between online negotiations", min=1),
     solver: str = typer.Option(
         "cpsat", help="centralised solver: cpsat or milp", callback=choice("cpsat", "milp")
     ),
     time_limit: float = typer.Option(
         60.0, help="centralised time limit (s)", callback=finite(low=0, open_low=True)
     ),
-    max_rounds: int = typer.Option(20, help="cap on rounds", min=1, max=1_000_000),
+    max_rounds: int = typer.Option(10, help="cap on rounds per negotiation", min=1, max=1_000_000),
     period: int = typer.Option(3, help="exchange period P (periodic)", min=1),
+    threshold: int = typer.Option(
+        0, help="event: send when more subtasks changed than this", min=0
+    ),
     p: float = typer.Option(
         0.7, "--p", help="DSA move probability", callback=finite(low=0, high=1)
     ),
     noise: float = typer.Option(
         0.05, help="sensing noise (flip probability per slot)", callback=finite(low=0, high=1)
     ),
-    delay: int = typer.Option(1, help="sensing delay (rounds)", min=0),
-    seed: int = typer.Option(0, help="seed of DSA and sensing noise", min=0, max=SEED_MAX),
+    delay: int = typer.Option(1, help="sensing delay (slots)", min=0),
+    latency: int = typer.Option(0, help="message latency (slots online, rounds offline)", min=0),
+    loss: float = typer.Option(
+        0.0, help="probability a frame is lost", callback=finite(low=0, high=1)
+    ),
+    activation: float = typer.Option(
+        1.0,
+        help="probability a device takes part in a round",
+        callback=finite(low=0, high=1),
+    ),
+    seed: int = typer.Option(
+        0, help="seed of DSA, offers, asynchrony, loss and noise", min=0, max=SEED_MAX
+    ),
     output: Path | None = typer.Option(None, "-o", "--output", help="result JSON to write"),
 ) -> None:
-    """Solve one instance with one method and print the executed result."""
+    """Solve one instance with one method and print the executed result.
+
+    The JSON (``-o``) carries, per device, the battery bounds, the true harvest, the draw and
+    the overhead charged in every slot, and the store after each draw, plus every subtask's
+    device, energy, duration and executed start, so a reader can re-check each battery.
+    """
     from formulation.distributed.algorithm import MethodConfig, run_distributed
     from formulation.distributed.centralised import solve_centralised
     from formulation.distributed.schema import load_instance
@@ -113,46 +166,85 @@ def solve_cmd(
             "bound": res.bound,
             "gap": res.gap,
             "runtime_s": round(res.runtime_s, 3),
-            "plan": list(res.plan),
             "brownouts": ex.brownouts,
             "dropped": ex.dropped,
+            "overhead_energy": 0,
         }
     else:
         cfg = MethodConfig(
             observation=method,
             rule=rule,
+            mode=mode,
+            replan_every=replan_every,
             period=period,
+            event_threshold=threshold,
             dsa_probability=p,
             max_rounds=max_rounds,
             sensing_noise=noise,
             sensing_delay=delay,
+            latency=latency,
+            loss=loss,
+            activation=activation,
             seed=seed,
         )
         run = run_distributed(inst, cfg)
-        ex = execute(inst, run.plan, run.overhead)
+        ex = run.execution
         out = {
             "method": cfg.label,
+            "mode": cfg.mode,
             "status": "converged" if run.converged else "round_cap",
             "objective": ex.objective,
             "rounds": run.rounds,
+            "negotiations": run.epochs,
             "messages": run.messages,
             "bytes": run.bytes,
+            "frame_bytes": run.frame_bytes,
+            "suppressed": run.suppressed,
+            "suppressed_rx": run.suppressed_rx,
+            "suppressed_by_kind": run.suppressed_by_kind,
+            "lost": run.lost,
+            "observations": run.obs_count,
             "staleness": run.staleness,
             "belief_error": run.belief_error,
             "overhead_energy": sum(run.overhead),
+            "overhead_per_device": run.overhead,
             "brownouts": ex.brownouts,
             "dropped": ex.dropped,
             "runtime_s": round(time.perf_counter() - t0, 3),
-            "plan": list(ex.executed),
             "trace": run.trace,
         }
+    out["plan"] = list(ex.executed)
+    out["subtasks"] = [
+        {"id": s.id, "device": s.device, "energy": s.energy, "duration": s.duration}
+        for s in inst.subtasks
+    ]
+    out["devices"] = _device_books(inst, ex)
     text = json.dumps(out, indent=1)
     if output:
         tmp = output.with_suffix(output.suffix + ".tmp")
         tmp.write_text(text)
         tmp.replace(output)
-    summary = {k: v for k, v in out.items() if k not in ("plan", "trace")}
+    summary = {k: v for k, v in out.items() if k not in ("plan", "trace", "subtasks", "devices")}
     typer.echo(json.dumps(summary))
+
+
+def _device_books(inst, ex) -> list[dict]:
+    """Per device: what a reader needs to re-check its battery slot by slot."""
+    return [
+        {
+            "id": d.id,
+            "e_min": d.e_min,
+            "e_max": d.e_max,
+            "e0": d.e0,
+            "idle": d.idle,
+            "harvest": list(d.harvest),
+            "overhead_energy": sum(ex.overhead[d.id]),
+            "overhead": list(ex.overhead[d.id]),
+            "draw": list(ex.task_draw[d.id]),
+            "store_after_draw": list(ex.store_after_draw[d.id]),
+        }
+        for d in inst.devices
+    ]
 
 
 @swarm_app.command("compare")
