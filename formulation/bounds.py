@@ -23,14 +23,44 @@ Each bound holds for every feasible schedule of the variant it is computed for, 
   ``ceil(charge / sum(capacity)) + min_{c, j} (leg_time[c, pick_j] + task_time[j])``.
 
 Waiting costs time but no energy, so neither bound depends on waiting.
+
+Stronger bounds (issue 13), each valid for the variant it is computed for:
+
+* :func:`dp_single_bound`: the per-robot DP (:mod:`easdst.decoder.charging_dp`, monotone data)
+  of each task alone is a lower bound on the end of any robot route containing that task, in
+  any order; bound ``max_j min_r f'_r({j})`` (the single-task bound with energy and charging).
+* :func:`formulation.flow_lp.flow_lp_bound`: the flow LP on the task graph (its docstring).
+* :func:`partition_bound` (``sequence=fixed``): ``min`` over partitions of the tasks of
+  ``max_r f_r(S_r)``, f_r the per-robot DP with charger capacity and Eq 17 relaxed (exact for
+  ``charging=full`` and EU, the lazy-charging relaxation for ``partial``). It needs f_r on all
+  2^M subsets and N * 3^M steps: affordable up to ``PARTITION_MAX_TASKS`` tasks.
+* the EU relaxation: every bound of the EU variant holds for EA (EA only adds constraints);
+  ``easdst bound --eu-seconds S`` also runs CP-SAT on the EU variant and keeps its proven
+  bound (in the application layer: this module may not import the models that import it).
+
+:func:`lower_bound` (what the exact models post as ``makespan >= LB``) takes the maximum of the
+cheap bounds, the DP single-task bound and, when the LP is small enough to solve in about a
+second (``LP_MAX_ARCS`` robot-arcs), the flow LP. :func:`bound_ladder` returns every bound with
+its name, value, time and assumptions (``easdst bound`` prints it).
 """
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
+from numba import njit
 
 from easdst.compiled import CompiledInstance
+from easdst.decoder.charging_dp import RobotDP
 from easdst.result import Variant
+
+#: Flow LP included in :func:`lower_bound` up to this many robot-arcs (N * arcs per robot):
+#: measured 0.5 s at M = 40, N = 6 (9,840); 4-7 s at M = 80 (19,440) on a loaded 2-core box.
+LP_MAX_ARCS = 12_000
+#: :func:`partition_bound` up to this many tasks (N * 3^M subset steps, 2^M DP runs per robot).
+PARTITION_MAX_TASKS = 14
 
 
 def shortest_times(ci: CompiledInstance) -> np.ndarray:
@@ -126,6 +156,188 @@ def work_bound(ci: CompiledInstance, variant: Variant) -> int:
     return -(-total // ci.n_robots)
 
 
-def lower_bound(ci: CompiledInstance, variant: Variant) -> int:
-    """The best of the valid lower bounds above."""
+def cheap_bound(ci: CompiledInstance, variant: Variant) -> int:
+    """The best of the closed-form bounds (single task, work, charger)."""
     return max(single_task_bound(ci), work_bound(ci, variant), charger_bound(ci, variant))
+
+
+def dp_single_bound(ci: CompiledInstance, variant: Variant) -> int:
+    """``max_j min_r f'_r({j})``: the DP of each task alone on its best robot (docstring)."""
+    if ci.n_tasks == 0:
+        return 0
+    dp = RobotDP(ci, variant, monotone=True)
+    best = 0
+    for j in range(ci.n_tasks):
+        ends = [dp.bound(r, [j]) for r in range(ci.n_robots)]
+        finite = [e for e in ends if e is not None]
+        if not finite:
+            return ci.horizon() + 1  # no robot can do task j at all: infeasible instance
+        best = max(best, min(finite))
+    return best
+
+
+def arc_count(ci: CompiledInstance, variant: Variant) -> int:
+    """Robot-arcs of the flow LP (its size driver)."""
+    m = ci.n_tasks
+    per_robot = m * (m + 1) // 2 if variant.sequence == "fixed" else m * m
+    return ci.n_robots * per_robot
+
+
+def lower_bound(ci: CompiledInstance, variant: Variant) -> int:
+    """The best valid lower bound that is cheap enough to compute at every solve (docstring)."""
+    best = max(cheap_bound(ci, variant), dp_single_bound(ci, variant))
+    if variant.aware:  # the EU relaxation: EA only adds constraints
+        best = max(best, work_bound(ci, Variant(variant.sequence, "full", "unaware")))
+    if arc_count(ci, variant) <= LP_MAX_ARCS:
+        from formulation.flow_lp import flow_lp_bound
+
+        best = max(best, flow_lp_bound(ci, variant))
+    return best
+
+
+# ------------------------------------------------------------------ partition bound
+@njit(cache=True)
+def _min_max_partition(f: np.ndarray) -> int:
+    """``min`` over ordered partitions (S_0..S_{N-1}) of ``max_r f[r, S_r]`` (f: int64[N, 2^M])."""
+    n_r, n_sub = f.shape
+    inf = np.int64(2**62)
+    g = f[0].copy()
+    for r in range(1, n_r):
+        h = np.full(n_sub, inf, dtype=np.int64)
+        for mask in range(n_sub):
+            sub = mask
+            best = inf
+            while True:
+                a = f[r, sub]
+                b = g[mask ^ sub]
+                v = a if a > b else b
+                if v < best:
+                    best = v
+                if sub == 0:
+                    break
+                sub = (sub - 1) & mask
+            h[mask] = best
+        g = h
+    return g[n_sub - 1]
+
+
+def subset_values(ci: CompiledInstance, variant: Variant) -> np.ndarray:
+    """``f[r, mask]``: the per-robot DP bound of robot r on the task subset ``mask``."""
+    m = ci.n_tasks
+    dp = RobotDP(ci, variant)
+    inf = np.int64(2**62)
+    f = np.full((ci.n_robots, 1 << m), inf, dtype=np.int64)
+    for r in range(ci.n_robots):
+        for mask in range(1 << m):
+            tasks = [j for j in range(m) if mask >> j & 1]
+            value = dp.bound(r, tasks)
+            if value is not None:
+                f[r, mask] = value
+    return f
+
+
+def partition_bound(ci: CompiledInstance, variant: Variant) -> int | None:
+    """The DP min-max partition bound (``sequence=fixed``; None when not affordable)."""
+    if variant.sequence != "fixed" or ci.n_tasks > PARTITION_MAX_TASKS:
+        return None
+    if ci.n_tasks == 0:
+        return 0
+    value = int(_min_max_partition(subset_values(ci, variant)))
+    return value if value < 2**62 else ci.horizon() + 1
+
+
+# ------------------------------------------------------------------ the ladder
+@dataclass(frozen=True)
+class Bound:
+    """One rung of :func:`bound_ladder`: a valid lower bound, its cost and what it assumes."""
+
+    name: str
+    value: int | None
+    seconds: float
+    assumes: str
+
+
+def _timed(name: str, assumes: str, fn: object) -> Bound:
+    t0 = time.perf_counter()
+    value = fn()  # type: ignore[operator]
+    return Bound(name, None if value is None else int(value), time.perf_counter() - t0, assumes)
+
+
+def bound_ladder(
+    ci: CompiledInstance,
+    variant: Variant,
+    lp: bool = True,
+    partition: bool = True,
+) -> list[Bound]:
+    """Every valid lower bound of ``ci`` for ``variant``, each with its time and assumptions.
+
+    Parameters
+    ----------
+    ci
+        The instance.
+    variant
+        The variant the bounds hold for.
+    lp
+        Include the flow LP (its size grows with N * M^2).
+    partition
+        Include the partition bound when affordable (``PARTITION_MAX_TASKS``).
+    """
+    eu = Variant(variant.sequence, "full", "unaware")
+    rungs = [
+        _timed(
+            "single-task",
+            "some robot drives to each task and performs it",
+            lambda: single_task_bound(ci),
+        ),
+        _timed(
+            "work",
+            "total task, setup and forced charging time over N robots",
+            lambda: work_bound(ci, variant),
+        ),
+        _timed(
+            "charger",
+            "forced charging over the chargers' slots, then a leg and a task",
+            lambda: charger_bound(ci, variant),
+        ),
+        _timed(
+            "dp-single",
+            "per-robot DP of each task alone (capacity relaxed)",
+            lambda: dp_single_bound(ci, variant),
+        ),
+    ]
+    if lp:
+        from formulation.flow_lp import flow_lp_bound
+
+        seq = (
+            "forward arcs (fixed order)"
+            if variant.sequence == "fixed"
+            else "all arcs, cycles allowed"
+        )
+        rungs.append(
+            _timed(
+                "flow-lp",
+                f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load",
+                lambda: flow_lp_bound(ci, variant),
+            )
+        )
+    if variant.aware:
+        rungs.append(
+            _timed(
+                "eu-work", "EU relaxation: work bound without energy", lambda: work_bound(ci, eu)
+            )
+        )
+    if partition and variant.sequence == "fixed" and ci.n_tasks <= PARTITION_MAX_TASKS:
+        what = "exact" if variant.charging == "full" or not variant.aware else "lazy-charging"
+        rungs.append(
+            _timed(
+                "dp-partition",
+                f"min over partitions of max per-robot DP ({what}; capacity and Eq 17 relaxed)",
+                lambda: partition_bound(ci, variant),
+            )
+        )
+    return rungs
+
+
+def best_bound(rungs: list[Bound]) -> Bound:
+    """The rung with the largest value."""
+    return max((b for b in rungs if b.value is not None), key=lambda b: b.value or 0)

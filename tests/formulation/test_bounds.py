@@ -9,12 +9,16 @@ from easdst.compiled import synthetic
 from easdst.result import Variant
 from easdst.solvers import solve
 from formulation.bounds import (
+    bound_ladder,
     charger_bound,
     lower_bound,
+    partition_bound,
     shortest_times,
     single_task_bound,
     work_bound,
 )
+from formulation.flow_lp import flow_lp_bound
+from tests.formulation.optima_cases import SEEDS, Case, proven_optima, random_case
 
 VARIANTS = [
     Variant("fixed", "full"),
@@ -60,3 +64,34 @@ def test_charger_bound_grows_when_the_fleet_must_charge_more() -> None:
     ea = Variant("fixed", "full")
     assert charger_bound(empty, ea) > charger_bound(ci, ea) >= 0
     assert charger_bound(empty, Variant("fixed", "full", "unaware")) == 0
+
+
+# ------------------------------------------------------------------ issue 13: the ladder
+
+
+@pytest.mark.parametrize("case", proven_optima(), ids=lambda c: c.id)
+def test_every_rung_of_the_ladder_is_at_most_the_shipped_optimum(case: Case) -> None:
+    for rung in bound_ladder(case.ci, case.variant):
+        assert rung.value is None or rung.value <= case.optimum, rung
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_every_rung_is_at_most_the_cpsat_optimum_on_random_instances(seed: int) -> None:
+    case = random_case(seed)
+    if case is None:
+        pytest.skip("CP-SAT proves this instance infeasible")
+    for rung in bound_ladder(case.ci, case.variant):
+        assert rung.value is None or rung.value <= case.optimum, rung
+    assert lower_bound(case.ci, case.variant) <= case.optimum
+
+
+def test_flow_lp_is_at_least_the_work_bound_without_energy() -> None:
+    ci = synthetic(seed=4, robots=3, tasks=7)
+    eu = Variant("fixed", "full", "unaware")
+    assert flow_lp_bound(ci, eu) >= work_bound(ci, eu) - 1
+
+
+def test_partition_bound_is_only_offered_for_fixed_sequences() -> None:
+    ci = synthetic(seed=1, robots=2, tasks=5)
+    assert partition_bound(ci, Variant("free", "full")) is None
+    assert partition_bound(ci, Variant("fixed", "full")) is not None

@@ -1,0 +1,216 @@
+"""Flow LP lower bound on the EASDST makespan, built directly with highspy (numpy arrays).
+
+The LP relaxes a schedule to one path per robot through the task graph (SPEC section 4):
+
+* arcs ``a -> j`` from the robot's start or a task a into task j (``sequence=fixed``: only
+  forward, a < j, since a robot does its tasks in compiled order; ``free``: every a != j; the LP
+  may then also use cycles, which only relaxes it further), an arc ``j -> end`` per task;
+* EA: per charger c a detour arc ``a -> c -> j``; the charging time (ds) at c before the
+  tasks of order m, ``w[c, m] <= (e_max / rate_c) * (detours into order m)`` (aggregated per
+  order, not per arc: the per-arc version has 3x the columns and took 12 s at M = 80);
+* cover rows (each task entered once over all robots), flow conservation per robot and task,
+  at most one path per robot;
+* a makespan row per robot: ``T >= sum(arc time) + sum(w)`` (arc time = legs + task time;
+  waiting only adds);
+* EA: an energy balance per robot: ``e0 + sum(rate_c * w) >= sum(arc drain) + sum(reserve_j *
+  (j -> end))`` (the battery after the last task covers its reserve, Eq 16);
+* prefix-deadline rows per robot and order m: the arcs into tasks of orders <= m, with their
+  charging, lie on disjoint intervals of the robot's timeline that end by ``deadline[m]``
+  (Eq 15). This holds for free sequences too: each such interval ends when its task ends;
+* charger load: ``sum(w at c) <= capacity_c * (T - tail_c)``, tail_c the shortest leg from c
+  to a pick point plus that task (a charge is followed by at least that before the makespan).
+
+Energy rows are divided by ``max(charge_rate)`` (mJ to ds-equivalents) for conditioning. The
+LP optimum is a valid lower bound; we report ``ceil(value - 1e-6 * max(1, value))``. Decision:
+Pyomo is not used (the issue measured 11.8 s to build this LP at M = 80 through Pyomo).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from easdst.compiled import CompiledInstance
+from easdst.result import Variant
+
+
+class _Builder:
+    """Columns with costs and bounds, and rows gathered as COO triplets."""
+
+    def __init__(self) -> None:
+        self.col_lo: list[np.ndarray] = []
+        self.col_hi: list[np.ndarray] = []
+        self.cost: list[np.ndarray] = []
+        self.n_cols = 0
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+        self.row_lo: list[float] = []
+        self.row_hi: list[float] = []
+
+    def add_cols(self, n: int, lo: float, hi: np.ndarray | float, cost: float = 0.0) -> np.ndarray:
+        idx = np.arange(self.n_cols, self.n_cols + n)
+        self.col_lo.append(np.full(n, lo, dtype=float))
+        self.col_hi.append(np.broadcast_to(np.asarray(hi, dtype=float), (n,)).copy())
+        self.cost.append(np.full(n, cost, dtype=float))
+        self.n_cols += n
+        return idx
+
+    def add_row(self, cols: np.ndarray, vals: np.ndarray, lo: float, hi: float) -> None:
+        r = len(self.row_lo)
+        cols = np.asarray(cols, dtype=np.int64)
+        self.rows.append(np.full(len(cols), r, dtype=np.int64))
+        self.cols.append(cols)
+        self.vals.append(np.broadcast_to(np.asarray(vals, dtype=float), (len(cols),)).copy())
+        self.row_lo.append(lo)
+        self.row_hi.append(hi)
+
+    def add_pair_rows(
+        self, a: np.ndarray, va: float, c: np.ndarray, vc: float, lo: float, hi: float
+    ) -> None:
+        """One row ``va * x[a[k]] + vc * x[c[k]]`` in [lo, hi] for every k (vectorised)."""
+        k = len(a)
+        first = len(self.row_lo)
+        r = np.arange(first, first + k, dtype=np.int64)
+        self.rows.append(np.concatenate([r, r]))
+        self.cols.append(np.concatenate([a, c]).astype(np.int64))
+        self.vals.append(np.concatenate([np.full(k, va), np.full(k, vc)]))
+        self.row_lo.extend([lo] * k)
+        self.row_hi.extend([hi] * k)
+
+    def solve(self) -> float | None:
+        import highspy
+
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("threads", 1)
+        h.setOptionValue("solver", "ipm")  # with crossover: 4.1 s against 6.4 s (dual simplex)
+        inf = highspy.kHighsInf
+        lo, hi = np.concatenate(self.col_lo), np.concatenate(self.col_hi)
+        hi = np.where(np.isinf(hi), inf, hi)
+        h.addCols(self.n_cols, np.concatenate(self.cost), lo, hi, 0, [], [], [])
+        rows, cols, vals = (np.concatenate(x) for x in (self.rows, self.cols, self.vals))
+        order = np.argsort(rows, kind="stable")
+        rows, cols, vals = rows[order], cols[order], vals[order]
+        n_rows = len(self.row_lo)
+        starts = np.searchsorted(rows, np.arange(n_rows)).astype(np.int32)
+        rlo = np.array([-inf if np.isinf(x) else x for x in self.row_lo])
+        rhi = np.array([inf if np.isinf(x) else x for x in self.row_hi])
+        h.addRows(n_rows, rlo, rhi, len(vals), starts, cols.astype(np.int32), vals)
+        h.run()
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        return float(h.getInfo().objective_function_value)
+
+
+def flow_lp_value(ci: CompiledInstance, variant: Variant) -> float | None:
+    """The LP optimum (ds), or None when the LP is infeasible or fails (no bound then)."""
+    m, n_r = ci.n_tasks, ci.n_robots
+    if m == 0 or n_r == 0:
+        return 0.0
+    b = _Builder()
+    T = b.add_cols(1, 0.0, np.inf, 1.0)[0]
+    fixed = variant.sequence == "fixed"
+    aware = variant.aware and ci.n_chargers > 0
+    lt, ln = ci.leg_time.astype(float), ci.leg_net().astype(float)
+    tt, tn = ci.task_time.astype(float), ci.task_net().astype(float)
+    pick, drop, cnode = ci.pick_node, ci.drop_node, ci.charger_node
+    rho = float(ci.charge_rate.max()) if ci.n_chargers else 1.0
+    orders = sorted(set(int(o) for o in ci.order_of))
+    cover: list[list[np.ndarray]] = [[] for _ in range(m)]
+    w_at: list[list[np.ndarray]] = [[] for _ in range(ci.n_chargers)]
+    # predecessor pairs (a, j), a = -1 the robot's start
+    pa, pj = [], []
+    for j in range(m):
+        for a in [-1] + [i for i in range(m) if i != j and (not fixed or i < j)]:
+            pa.append(a)
+            pj.append(j)
+    pa_arr, pj_arr = np.array(pa), np.array(pj)
+    n_arc = len(pa_arr)
+    for r in range(n_r):
+        src = np.where(pa_arr < 0, int(ci.start_node[r]), drop[np.maximum(pa_arr, 0)])
+        dst = pick[pj_arr]
+        x = b.add_cols(n_arc, 0.0, 1.0)
+        ends = b.add_cols(m, 0.0, 1.0)
+        t_x = lt[src, dst] + tt[pj_arr]
+        d_x = ln[src, dst] + tn[pj_arr]
+        time_cols, time_vals = [x], [t_x]
+        en_cols, en_vals = [x], [d_x / rho]
+        in_cols = [[x, pj_arr]]
+        out_cols = [[x, pa_arr]]
+        det: list[tuple[np.ndarray, np.ndarray, dict[int, int]]] = []
+        if aware:
+            e_max = float(ci.e_max[r])
+            for c in range(ci.n_chargers):
+                cn, rate = int(cnode[c]), float(ci.charge_rate[c])
+                z = b.add_cols(n_arc, 0.0, 1.0)
+                t_z = lt[src, cn] + lt[cn, dst] + tt[pj_arr]
+                d_z = ln[src, cn] + ln[cn, dst] + tn[pj_arr]
+                # charging time (ds) at c before the tasks of each order, w <= e_max/rate * z
+                w = {o: int(b.add_cols(1, 0.0, np.inf)[0]) for o in orders}
+                for o in orders:
+                    into = z[ci.order_of[pj_arr] == o]
+                    b.add_row(
+                        np.append(into, w[o]),
+                        np.append(np.full(len(into), -e_max / rate), 1.0),
+                        -np.inf,
+                        0.0,
+                    )
+                ws = np.array([w[o] for o in orders])
+                time_cols += [z, ws]
+                time_vals += [t_z, np.ones(len(ws))]
+                en_cols += [z, ws]
+                en_vals += [d_z / rho, np.full(len(ws), -rate / rho)]
+                in_cols.append([z, pj_arr])
+                out_cols.append([z, pa_arr])
+                det.append((z, t_z, w))
+                w_at[c].append(ws)
+        for j in range(m):
+            ins = [cols[arc == j] for cols, arc in in_cols]
+            outs = [cols[arc == j] for cols, arc in out_cols]
+            inc, outc = np.concatenate(ins), np.concatenate(outs + [ends[[j]]])
+            cover[j].append(inc)
+            b.add_row(
+                np.concatenate([inc, outc]),
+                np.concatenate([np.ones(len(inc)), -np.ones(len(outc))]),
+                0.0,
+                0.0,
+            )
+        starts = np.concatenate([cols[arc < 0] for cols, arc in out_cols])
+        b.add_row(starts, np.ones(len(starts)), -np.inf, 1.0)
+        tc, tv = np.concatenate(time_cols), np.concatenate(time_vals)
+        b.add_row(np.append(tc, T), np.append(tv, -1.0), -np.inf, 0.0)
+        if aware:
+            ec = np.concatenate(en_cols + [ends])
+            ev = np.concatenate(en_vals + [ci.reserve.astype(float) / rho])
+            b.add_row(ec, ev, -np.inf, float(ci.e0[r]) / rho)
+        for o in orders[:-1] if orders else []:
+            # arcs into tasks of orders <= o (the last order is covered by the makespan row)
+            mask = ci.order_of[pj_arr] <= o
+            cols_d = [x[mask]]
+            vals_d = [t_x[mask]]
+            for z, t_z, w in det:
+                early = np.array([w[p] for p in orders if p <= o])
+                cols_d += [z[mask], early]
+                vals_d += [t_z[mask], np.ones(len(early))]
+            b.add_row(
+                np.concatenate(cols_d), np.concatenate(vals_d), -np.inf, float(ci.deadline[o])
+            )
+    for j in range(m):
+        cj = np.concatenate(cover[j])
+        b.add_row(cj, np.ones(len(cj)), 1.0, 1.0)
+    if aware:
+        for c in range(ci.n_chargers):
+            cn = int(cnode[c])
+            tail = float((lt[cn, pick] + tt).min())
+            cap = float(ci.capacity[c])
+            wc = np.concatenate(w_at[c])
+            b.add_row(np.append(wc, T), np.append(np.ones(len(wc)), -cap), -np.inf, -cap * tail)
+    return b.solve()
+
+
+def flow_lp_bound(ci: CompiledInstance, variant: Variant) -> int:
+    """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing)."""
+    value = flow_lp_value(ci, variant)
+    if value is None:
+        return 0
+    return int(np.ceil(value - 1e-6 * max(1.0, abs(value))))
