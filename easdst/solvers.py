@@ -34,6 +34,7 @@ SOLVERS: dict[str, str] = {
     "apso": "heuristics.apso:solve",
     "pso": "heuristics.pso:solve",
     "ga": "heuristics.ga:solve",
+    "lbbd": "formulation.lbbd:solve",
 }
 
 

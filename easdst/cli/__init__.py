@@ -28,7 +28,7 @@ def _root() -> None:
     """easdst: instances, exact solvers, heuristics, benchmarks (SPEC section 10)."""
 
 
-COMMAND_MODULES = ("instance", "schedule", "bench", "swarm", "navigate", "demo")
+COMMAND_MODULES = ("instance", "schedule", "bench", "swarm", "navigate", "demo", "bound")
 
 
 def _register_all() -> None:

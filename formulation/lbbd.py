@@ -1,0 +1,657 @@
+"""Logic-based Benders decomposition for ``sequence=fixed`` (registry name ``lbbd``, issue 13).
+
+The shape is that of Tran & Beck (ECAI 2012) and Tran, Araujo & Beck (IJOC 2016) for unrelated
+parallel machines with sequence-dependent setups and makespan, with the charging stations
+checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
+
+* **Master** (CP-SAT): the assignment ``x[r, j]`` and the makespan T, with valid relaxations
+  (per robot: work of its tasks with their cheapest incoming legs plus the charging its net drain
+  forces, ``T >= ...``; the same per order prefix ``<= deadline``; robot-task pairs the DP rules
+  out), ``T <= incumbent - 1`` (we only look for better schedules: an infeasible master proves
+  the incumbent optimal), and the cuts below. Its best bound is a valid lower bound.
+* **DP cuts**: for a master assignment, each robot's exact cost with charger capacity and Eq 17
+  relaxed is the per-robot DP (:mod:`easdst.decoder.charging_dp`). On the *monotone* data its
+  value f'(S) holds for every superset of S, so ``T >= f'(S)`` is enforced by the conjunction
+  of ``x[r, j], j in S``; S is first shrunk greedily while f' stays above the master's T
+  (Tran & Beck's cut strengthening). On the exact data, ``T >= f(S)`` is enforced only when r
+  gets exactly S.
+* **Subproblem** (CP-SAT, :func:`fixed_assignment_model`): when no DP cut applies, the
+  assignment is solved exactly: per robot its chain of tasks in global order with one optional
+  detour before each, the chargers' cumulatives, deadlines and the order sequence (Eq 17). Its
+  optimum z gives the no-good ``T >= z`` enforced by the whole assignment (``x = x*``).
+* **Incumbent**: the best of the warm start (``options.warm_start``), the greedy dispatch, and
+  large-neighbourhood moves over the assignment (move a task off the latest robot, swap two
+  tasks) evaluated by the DP; a schedule is built robot by robot, each DP respecting the
+  bookings of the robots before it (SPEC 5 earliest fit), and Eq 17 is repaired by release
+  times (the wait repair).
+
+Decision (master): the CP-SAT master over assignments, not column generation with bisection:
+the DP prices a given subset in microseconds, but pricing new columns is a resource-constrained
+shortest path with energy labels over subsets (an RCSPP per robot and dual vector), which we did
+not build in the time given; the master with strengthened DP cuts is the smaller step. Measured
+results and the gaps it leaves are in ``results/exact/certified_gap.md``.
+
+``options.params``: ``partition`` (default True) adds the DP min-max partition bound at the
+root when M <= 12 (tests switch it off to exercise the master and the subproblems).
+
+Time: ``options.time_limit`` (default 60 s) is wall time from the call; every CP-SAT call gets
+at most what is left. Status ``optimal`` only when the bound reaches the objective;
+``time_limit`` otherwise (with the best schedule and the best valid bound: the root ladder, the
+master's bound).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from ortools.sat.python import cp_model
+
+from easdst.compiled import CompiledInstance
+from easdst.decoder.charging_dp import Charge, RobotDP, RobotPlan
+from easdst.decoder.greedy import greedy_assignment
+from easdst.errors import SolverError
+from easdst.options import SolveOptions
+from easdst.result import Result, RobotSchedule, Schedule, Variant
+from easdst.verify import verify
+from formulation.bounds import (
+    arc_count,
+    lower_bound,
+    min_setup,
+    min_setup_drain,
+    partition_bound,
+)
+
+DEFAULT_TIME_LIMIT = 60.0
+#: Share of the time spent on the incumbent (LNS) before the master starts.
+LNS_SHARE = 0.25
+
+
+# ============================================================================ evaluation
+@dataclass
+class Evaluated:
+    """A feasible schedule of an assignment: makespan, the robots' plans, the schedule."""
+
+    makespan: int
+    assign: tuple[int, ...]
+    plans: list[RobotPlan]
+
+    def schedule(self, ci: CompiledInstance) -> Schedule:
+        return Schedule([RobotSchedule(p.robot, p.events(ci)) for p in self.plans])
+
+
+class Evaluator:
+    """Turns an assignment into a capacity- and Eq 17-feasible schedule with the DP."""
+
+    def __init__(self, ci: CompiledInstance, variant: Variant) -> None:
+        self.ci, self.variant = ci, variant
+        self.dp = RobotDP(ci, variant)
+
+    def tasks_of(self, assign: np.ndarray) -> list[list[int]]:
+        return [[int(j) for j in np.flatnonzero(assign == r)] for r in range(self.ci.n_robots)]
+
+    def relaxed_ends(self, assign: np.ndarray) -> list[int | None]:
+        """Each robot's DP end with capacity and Eq 17 relaxed (None: infeasible)."""
+        return [self.dp.end(r, ts) for r, ts in enumerate(self.tasks_of(assign))]
+
+    def evaluate(self, assign: np.ndarray, limit: int | None = None) -> Evaluated | None:
+        """A feasible schedule of ``assign`` (robots booked in order of first charge), or None."""
+        ci = self.ci
+        tasks = self.tasks_of(assign)
+        free = [self.dp.solve(r, ts, limit=limit) for r, ts in enumerate(tasks)]
+        if any(p is None for p in free):
+            return None
+        order = sorted(
+            range(ci.n_robots),
+            key=lambda r: min((c.start for c in free[r].charges), default=1 << 60),  # type: ignore[union-attr]
+        )
+        plans: list[RobotPlan | None] = [None] * ci.n_robots
+        release: list[list[int]] = [[0] * len(ts) for ts in tasks]
+        books: dict[int, list[tuple[int, int]]] = {}
+        for r in order:
+            plan = self.dp.solve(r, tasks[r], bookings=books, limit=limit)
+            if plan is None:
+                return None
+            plans[r] = plan
+            for c, s, e in plan.bookings(ci):
+                books.setdefault(c, []).append((s, e))
+        done = [p for p in plans if p is not None]
+        if ci.ordered_orders and not self._repair_sequence(done, tasks, release, limit):
+            return None
+        makespan = max((p.end for p in done), default=0)
+        if limit is not None and makespan >= limit:
+            return None
+        return Evaluated(makespan, tuple(int(a) for a in assign), done)
+
+    def _completions(self, plans: list[RobotPlan]) -> dict[int, tuple[int, int, int]]:
+        """Per order: (completion, robot, position) of its latest task."""
+        out: dict[int, tuple[int, int, int]] = {}
+        for p in plans:
+            for k, (j, s) in enumerate(zip(p.tasks, p.starts, strict=True)):
+                m, end = int(self.ci.order_of[j]), s + int(self.ci.task_time[j])
+                if m not in out or end > out[m][0]:
+                    out[m] = (end, p.robot, k)
+        return out
+
+    def _repair_sequence(
+        self,
+        plans: list[RobotPlan],
+        tasks: list[list[int]],
+        release: list[list[int]],
+        limit: int | None,
+    ) -> bool:
+        """Eq 17 by delays: the latest task of an early order is released later (wait repair)."""
+        ci = self.ci
+        by_robot = {p.robot: i for i, p in enumerate(plans)}
+        for _ in range(4 * ci.n_orders + 4):
+            comp = self._completions(plans)
+            orders = sorted(comp)
+            bad = next(
+                (m for a, m in zip(orders, orders[1:], strict=False) if comp[m][0] < comp[a][0]),
+                None,
+            )
+            if bad is None:
+                return True
+            prev = comp[orders[orders.index(bad) - 1]][0]
+            best: tuple[int, int, RobotPlan, list[int]] | None = None
+            for p in plans:
+                ks = [k for k, j in enumerate(p.tasks) if int(ci.order_of[j]) == bad]
+                if not ks:
+                    continue
+                k = ks[-1]
+                rel = list(release[p.robot])
+                rel[k] = max(rel[k], prev - int(ci.task_time[p.tasks[k]]))
+                books: dict[int, list[tuple[int, int]]] = {}
+                for q in plans:
+                    if q.robot != p.robot:
+                        for c, s, e in q.bookings(ci):
+                            books.setdefault(c, []).append((s, e))
+                new = self.dp.solve(
+                    p.robot, tasks[p.robot], bookings=books, release=rel, limit=limit
+                )
+                if new is not None and (best is None or new.end < best[0]):
+                    best = (new.end, p.robot, new, rel)
+            if best is None:
+                return False
+            _, r, new, rel = best
+            release[r] = rel
+            plans[by_robot[r]] = new
+        return False
+
+
+# ============================================================================ subproblem
+def fixed_assignment_model(
+    ci: CompiledInstance,
+    variant: Variant,
+    assign: np.ndarray,
+    lower: int,
+    upper: int,
+) -> tuple[cp_model.CpModel, dict[str, Any]]:
+    """CP-SAT model of one fixed assignment (``sequence=fixed``), makespan in [lower, upper].
+
+    Per robot a chain of its tasks in global order; before each task exactly one of direct or a
+    detour to charger c (charge ``q`` mJ in ``ceil(q / rate)`` ds, ``charging=full``: to
+    e_max); energies exact as compiled; the chargers' cumulatives; deadlines (Eq 15); the
+    order sequence (Eq 17); makespan = latest task end (Eq 14).
+    """
+    md = cp_model.CpModel()
+    h = upper
+    net, tnet = ci.leg_net(), ci.task_net()
+    aware = variant.aware
+    v: dict[str, Any] = {"start": {}, "choice": {}, "cs": {}, "q": {}}
+    ivs: dict[int, list[Any]] = {c: [] for c in range(ci.n_chargers)}
+    ends = []
+    for r in range(ci.n_robots):
+        seq = [int(j) for j in np.flatnonzero(assign == r)]
+        emax = int(ci.e_max[r])
+        prev_t: Any = 0
+        prev_e: Any = int(ci.e0[r])
+        node = int(ci.start_node[r])
+        for j in seq:
+            pick = int(ci.pick_node[j])
+            due = min(h, int(ci.deadline[ci.order_of[j]]))
+            start = md.new_int_var(0, max(due - int(ci.task_time[j]), -1), f"s{j}")
+            v["start"][j] = start
+            direct = md.new_bool_var(f"d{j}")
+            choices = [direct]
+            md.add(start >= prev_t + int(ci.leg_time[node, pick])).only_enforce_if(direct)
+            e_in: Any = md.new_int_var(0, emax, f"ein{j}") if aware else None
+            if aware:
+                md.add(e_in == prev_e - int(net[node, pick])).only_enforce_if(direct)
+                for c in range(ci.n_chargers):
+                    on = md.new_bool_var(f"c{j},{c}")
+                    choices.append(on)
+                    cn, rate = int(ci.charger_node[c]), int(ci.charge_rate[c])
+                    q = md.new_int_var(0, emax, f"q{j},{c}")
+                    dmax = ci.charge_time(c, emax)
+                    dur = md.new_int_var(0, dmax, f"dur{j},{c}")
+                    cs = md.new_int_var(0, h, f"cs{j},{c}")
+                    ce = md.new_int_var(0, h + dmax, f"ce{j},{c}")
+                    arr = prev_e - int(net[node, cn])
+                    md.add(arr >= 0).only_enforce_if(on)
+                    if variant.charging == "full":
+                        md.add(arr + q == emax).only_enforce_if(on)
+                    else:
+                        md.add(arr + q <= emax).only_enforce_if(on)
+                    md.add(rate * dur >= q).only_enforce_if(on)
+                    md.add(rate * dur <= q + rate - 1).only_enforce_if(on)
+                    md.add(cs >= prev_t + int(ci.leg_time[node, cn])).only_enforce_if(on)
+                    md.add(start >= ce + int(ci.leg_time[cn, pick])).only_enforce_if(on)
+                    md.add(e_in == arr + q - int(net[cn, pick])).only_enforce_if(on)
+                    ivs[c].append(md.new_optional_interval_var(cs, dur, ce, on, f"i{j},{c}"))
+                    v["choice"][j, c], v["cs"][j, c], v["q"][j, c] = on, cs, q
+                md.add(e_in - int(tnet[j]) >= int(ci.reserve[j]))
+            md.add_exactly_one(choices)
+            v["choice"][j, -1] = direct
+            end = start + int(ci.task_time[j])
+            ends.append(end)
+            prev_t = end
+            prev_e = (e_in - int(tnet[j])) if aware else 0
+            node = int(ci.drop_node[j])
+    for c, lst in ivs.items():
+        if len(lst) > int(ci.capacity[c]):
+            md.add_cumulative(lst, [1] * len(lst), int(ci.capacity[c]))
+    if ci.ordered_orders:
+        orders = [m for m in range(ci.n_orders) if len(ci.tasks_of_order(m))]
+        comp = {}
+        for m in orders:
+            comp[m] = md.new_int_var(0, h, f"comp{m}")
+            md.add_max_equality(
+                comp[m], [v["start"][j] + int(ci.task_time[j]) for j in ci.tasks_of_order(m)]
+            )
+        for a, b in zip(orders, orders[1:], strict=False):
+            md.add(comp[b] >= comp[a])
+    mk = md.new_int_var(lower, h, "makespan")
+    md.add_max_equality(mk, ends)
+    md.minimize(mk)
+    v["makespan"] = mk
+    return md, v
+
+
+def _read_plans(
+    ci: CompiledInstance, assign: np.ndarray, solver: cp_model.CpSolver, v: dict[str, Any]
+) -> list[RobotPlan]:
+    plans = []
+    for r in range(ci.n_robots):
+        seq = [int(j) for j in np.flatnonzero(assign == r)]
+        starts, charges = [], []
+        for j in seq:
+            starts.append(int(solver.value(v["start"][j])))
+            for c in range(ci.n_chargers):
+                on = v["choice"].get((j, c))
+                if on is not None and solver.value(on):
+                    charges.append(
+                        Charge(
+                            j, c, int(solver.value(v["cs"][j, c])), int(solver.value(v["q"][j, c]))
+                        )
+                    )
+        end = max((s + int(ci.task_time[j]) for s, j in zip(starts, seq, strict=True)), default=0)
+        plans.append(RobotPlan(r, tuple(seq), end, tuple(starts), tuple(charges)))
+    return plans
+
+
+def solve_fixed_assignment(
+    ci: CompiledInstance,
+    variant: Variant,
+    assign: np.ndarray,
+    lower: int,
+    upper: int,
+    seconds: float,
+    hint: Evaluated | None = None,
+) -> tuple[str, int | None, int, Evaluated | None]:
+    """Solve one assignment exactly below ``upper``: (status, value, bound, schedule).
+
+    ``status``: ``optimal`` (value = its optimum), ``infeasible`` (no schedule below
+    ``upper``), ``unknown`` (stopped; ``bound`` is what it proved).
+    """
+    md, v = fixed_assignment_model(ci, variant, assign, lower, upper)
+    if hint is not None:
+        for p in hint.plans:
+            charged = {ch.task: ch for ch in p.charges}
+            for j, s in zip(p.tasks, p.starts, strict=True):
+                md.add_hint(v["start"][j], s)
+                for c in range(ci.n_chargers):
+                    if (j, c) in v["choice"]:
+                        md.add_hint(v["choice"][j, c], j in charged and charged[j].charger == c)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_time_in_seconds = max(0.05, seconds)
+    status = solver.solve(md)
+    if status == cp_model.INFEASIBLE:
+        return "infeasible", None, upper, None
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        plans = _read_plans(ci, assign, solver, v)
+        ev = Evaluated(int(solver.objective_value), tuple(int(a) for a in assign), plans)
+        bound = int(round(solver.best_objective_bound))
+        return ("optimal" if status == cp_model.OPTIMAL else "unknown"), ev.makespan, bound, ev
+    return "unknown", None, max(lower, int(solver.best_objective_bound)), None
+
+
+# ============================================================================ LNS
+def lns(ev: Evaluator, start: Evaluated, deadline: float, rng: np.random.Generator) -> Evaluated:
+    """Moves over the assignment, accepted when the makespan does not grow (module docstring)."""
+    ci = ev.ci
+    best = start
+    cur = np.array(start.assign, dtype=np.int64)
+    cur_ends_by_robot = {p.robot: p.end for p in start.plans}
+    cur_ends = [cur_ends_by_robot.get(r, 0) for r in range(ci.n_robots)]
+    n_r = ci.n_robots
+    if n_r < 2 or ci.n_tasks == 0:
+        return best
+    stall = 0
+    while time.perf_counter() < deadline and stall < 50 * ci.n_tasks:
+        cand = cur.copy()
+        late = int(np.argmax(cur_ends))
+        mine = np.flatnonzero(cand == late)
+        if len(mine) == 0:
+            break
+        j = int(rng.choice(mine))
+        other = int(rng.integers(n_r - 1))
+        other += other >= late
+        if rng.random() < 0.5:
+            cand[j] = other
+        else:
+            theirs = np.flatnonzero(cand == other)
+            cand[j] = other
+            if len(theirs):
+                cand[int(rng.choice(theirs))] = late
+        touched = {late, other}
+        ends = list(cur_ends)
+        ok = True
+        for r in touched:
+            e = ev.dp.end(r, [int(t) for t in np.flatnonzero(cand == r)], limit=best.makespan + 1)
+            if e is None:
+                ok = False
+                break
+            ends[r] = e
+        if not ok or max(ends) > best.makespan:
+            stall += 1
+            continue
+        got = ev.evaluate(cand, limit=best.makespan + 1)
+        if got is None:
+            stall += 1
+            continue
+        stall = 0 if got.makespan < best.makespan else stall + 1
+        cur, cur_ends = cand, ends
+        if got.makespan <= best.makespan:
+            best = got
+    return best
+
+
+# ============================================================================ master
+@dataclass
+class _Master:
+    ci: CompiledInstance
+    variant: Variant
+    model: cp_model.CpModel = field(default_factory=cp_model.CpModel)
+    x: dict[tuple[int, int], Any] = field(default_factory=dict)
+    t_var: Any = None
+    cuts: int = 0
+
+    def build(self, lower: int, upper: int, eligible: np.ndarray) -> None:
+        ci, md = self.ci, self.model
+        self.t_var = md.new_int_var(lower, max(lower, upper), "T")
+        for r in range(ci.n_robots):
+            for j in range(ci.n_tasks):
+                self.x[r, j] = md.new_bool_var(f"x{r},{j}")
+                if not eligible[r, j]:
+                    md.add(self.x[r, j] == 0)
+        for j in range(ci.n_tasks):
+            md.add_exactly_one(self.x[r, j] for r in range(ci.n_robots))
+        self._work_rows()
+        self._symmetry()
+        md.minimize(self.t_var)
+
+    def _work_rows(self) -> None:
+        """Per robot and order prefix: tasks + cheapest incoming legs (+ forced charging)."""
+        ci, md, v = self.ci, self.model, self.variant
+        orders = sorted(set(int(o) for o in ci.order_of))
+        rho = int(ci.charge_rate.max()) if ci.n_chargers else 1
+        for r in range(ci.n_robots):
+            cost = ci.task_time + min_setup(ci, v, r)
+            busy = sum(int(cost[j]) * self.x[r, j] for j in range(ci.n_tasks))
+            if v.aware and ci.n_chargers:
+                drain = ci.task_net() + min_setup_drain(ci, v, r)
+                need = sum(int(drain[j]) * self.x[r, j] for j in range(ci.n_tasks))
+                # charging time >= (drain - e0) / rho: T * rho >= busy * rho + need - e0
+                md.add(rho * self.t_var >= rho * busy + need - int(ci.e0[r]))
+            else:
+                md.add(self.t_var >= busy)
+            for o in orders[:-1]:
+                prefix = [j for j in range(ci.n_tasks) if ci.order_of[j] <= o]
+                md.add(sum(int(cost[j]) * self.x[r, j] for j in prefix) <= int(ci.deadline[o]))
+
+    def _symmetry(self) -> None:
+        ci = self.ci
+        groups: dict[tuple[int, int, int], list[int]] = {}
+        for r in range(ci.n_robots):
+            groups.setdefault((int(ci.start_node[r]), int(ci.e0[r]), int(ci.e_max[r])), []).append(
+                r
+            )
+        for g in groups.values():
+            for r, nxt in zip(g, g[1:], strict=False):
+                for j in range(ci.n_tasks):
+                    self.model.add(self.x[nxt, j] <= sum(self.x[r, i] for i in range(j)))
+
+    def cut(self, r: int, tasks: list[int], value: int, exact_set: bool = False) -> None:
+        """``T >= value`` when r gets ``tasks`` (exactly ``tasks`` with ``exact_set``)."""
+        lits = [self.x[r, j] for j in tasks]
+        if exact_set:
+            lits += [~self.x[r, j] for j in range(self.ci.n_tasks) if j not in set(tasks)]
+        self.model.add(self.t_var >= value).only_enforce_if(lits)
+        self.cuts += 1
+
+    def nogood(self, assign: np.ndarray, value: int) -> None:
+        lits = [self.x[int(assign[j]), j] for j in range(self.ci.n_tasks)]
+        self.model.add(self.t_var >= value).only_enforce_if(lits)
+        self.cuts += 1
+
+
+def _strengthen(dp: RobotDP, r: int, tasks: list[int], above: int) -> tuple[list[int], int]:
+    """Drop tasks while the monotone DP value stays > ``above`` (smallest first)."""
+    keep = list(tasks)
+    value = dp.bound(r, keep)
+    if value is None:
+        value = 1 << 40
+    for j in sorted(tasks, key=lambda t: int(dp.ci.task_time[t])):
+        trial = [t for t in keep if t != j]
+        got = dp.bound(r, trial)
+        got = (1 << 40) if got is None else got
+        if got > above:
+            keep, value = trial, got
+    return keep, value
+
+
+# ============================================================================ solve
+def _start(
+    ci: CompiledInstance, variant: Variant, ev: Evaluator, options: SolveOptions
+) -> Evaluated | None:
+    """The best of the warm start's assignment and the greedy one, evaluated by the DP."""
+    cands = []
+    if options.warm_start is not None and options.warm_start.schedule is not None:
+        a = np.array(options.warm_start.schedule.assignment(ci.n_tasks), dtype=np.int64)
+        if (a >= 0).all():
+            cands.append(a)
+    cands.append(greedy_assignment(ci, energy_aware=variant.aware))
+    best = None
+    for a in cands:
+        got = ev.evaluate(a)
+        if got is not None and (best is None or got.makespan < best.makespan):
+            best = got
+    return best
+
+
+def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
+    """Solve ``ci`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
+    t0 = time.perf_counter()
+    variant = options.variant
+    if variant.sequence != "fixed":
+        raise SolverError(
+            "lbbd solves sequence=fixed only (its DP cuts need the global order)",
+            field="--sequence",
+            fix="use --sequence fixed, or --solver cpsat for free sequences",
+        )
+    limit = float(options.time_limit or DEFAULT_TIME_LIMIT)
+    deadline = t0 + limit
+    rng = np.random.default_rng(options.seed)
+    stats: dict[str, Any] = {"iterations": 0, "subproblems": 0, "incumbents": []}
+    ev = Evaluator(ci, variant)
+    best = _start(ci, variant, ev, options)
+    if best is not None:
+        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    root = lower_bound(ci, variant)
+    if arc_count(ci, variant) > 12_000 and time.perf_counter() < t0 + 0.3 * limit:
+        from formulation.flow_lp import flow_lp_bound
+
+        root = max(root, flow_lp_bound(ci, variant))
+    use_partition = bool(options.params.get("partition", True))
+    part = partition_bound(ci, variant) if use_partition and ci.n_tasks <= 12 else None
+    root = max(root, part or 0)
+    stats["root_bound"] = root
+    bound = root
+    if best is not None and best.makespan > bound:
+        best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng)
+        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    mono = RobotDP(ci, variant, monotone=True)
+    horizon = best.makespan if best is not None else int(ci.deadline.max(initial=0)) + 1
+    eligible = np.ones((ci.n_robots, ci.n_tasks), dtype=bool)
+    for r in range(ci.n_robots):
+        for j in range(ci.n_tasks):
+            value = mono.bound(r, [j])
+            eligible[r, j] = value is not None and (best is None or value < best.makespan)
+    master = _Master(ci, variant)
+    if best is None or bound < best.makespan:
+        master.build(bound, horizon - 1 if best is not None else horizon, eligible)
+        bound, best = _loop(ci, variant, master, ev, mono, best, bound, deadline, stats, t0)
+    stats["cuts"] = master.cuts
+    return _result(ci, variant, best, bound, stats, t0)
+
+
+def _loop(
+    ci: CompiledInstance,
+    variant: Variant,
+    master: _Master,
+    ev: Evaluator,
+    mono: RobotDP,
+    best: Evaluated | None,
+    bound: int,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[int, Evaluated | None]:
+    """Master, cuts, subproblems until the bound meets the incumbent or time runs out."""
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    while time.perf_counter() < deadline:
+        upper = best.makespan if best is not None else None
+        if upper is not None and bound >= upper:
+            return upper, best
+        solver.parameters.max_time_in_seconds = max(0.05, deadline - time.perf_counter())
+        status = solver.solve(master.model)
+        stats["iterations"] += 1
+        if status == cp_model.INFEASIBLE:
+            # no assignment below the incumbent: it is optimal (with none: no schedule exists)
+            stats["master_infeasible"] = True
+            return (upper if upper is not None else ci.horizon() + 1), best
+        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            return bound, best
+        if status == cp_model.OPTIMAL:
+            bound = max(bound, int(round(solver.objective_value)))
+        else:
+            bound = max(bound, int(round(solver.best_objective_bound)))
+        t_m = int(round(solver.objective_value))
+        assign = np.array(
+            [
+                next(r for r in range(ci.n_robots) if solver.value(master.x[r, j]))
+                for j in range(ci.n_tasks)
+            ],
+            dtype=np.int64,
+        )
+        if _dp_cuts(ci, master, ev, mono, assign, t_m):
+            continue
+        got = ev.evaluate(assign, limit=upper)
+        if got is not None and (best is None or got.makespan < best.makespan):
+            best = got
+            stats["incumbents"].append([round(time.perf_counter() - t0, 4), got.makespan])
+            master.model.add(master.t_var <= got.makespan - 1)
+            if bound >= got.makespan:
+                return got.makespan, best
+        upper = best.makespan if best is not None else int(ci.horizon()) + 1
+        left = deadline - time.perf_counter()
+        status_s, value, sub_bound, sched = solve_fixed_assignment(
+            ci, variant, assign, t_m, upper, left, hint=got
+        )
+        stats["subproblems"] += 1
+        if sched is not None and (best is None or sched.makespan < best.makespan):
+            best = sched
+            stats["incumbents"].append([round(time.perf_counter() - t0, 4), sched.makespan])
+            master.model.add(master.t_var <= sched.makespan - 1)
+        if status_s == "optimal" and value is not None:
+            master.nogood(assign, value)  # x* costs exactly value: excluded below incumbent
+        elif status_s == "infeasible":
+            master.nogood(assign, upper)  # nothing below the incumbent with x*
+        else:
+            master.nogood(assign, sub_bound)
+            if sub_bound <= t_m:
+                break  # the subproblem ran out of time: the master would return x* again
+    return bound, best
+
+
+def _dp_cuts(
+    ci: CompiledInstance,
+    master: _Master,
+    ev: Evaluator,
+    mono: RobotDP,
+    assign: np.ndarray,
+    t_m: int,
+) -> bool:
+    """Add DP cuts for every robot whose DP value exceeds the master's T; True if any."""
+    added = False
+    for r, tasks in enumerate(ev.tasks_of(assign)):
+        if not tasks:
+            continue
+        low = mono.bound(r, tasks)
+        if low is None or low > t_m:
+            keep, value = _strengthen(mono, r, tasks, t_m)
+            master.cut(r, keep, value)
+            added = True
+            continue
+        exact = ev.dp.bound(r, tasks)
+        if exact is None or exact > t_m:
+            master.cut(r, tasks, (1 << 40) if exact is None else exact, exact_set=True)
+            added = True
+    return added
+
+
+def _result(
+    ci: CompiledInstance,
+    variant: Variant,
+    best: Evaluated | None,
+    bound: int,
+    stats: dict[str, Any],
+    t0: float,
+) -> Result:
+    runtime = time.perf_counter() - t0
+    if best is None:
+        status = "infeasible" if stats.get("master_infeasible") else "time_limit"
+        return Result("lbbd", variant, status, bound=bound, runtime_s=runtime, stats=stats)
+    schedule = best.schedule(ci)
+    report = verify(schedule, ci, variant)
+    if not report.ok:  # never expected: the DP and the subproblem follow the verifier's rules
+        raise SolverError(
+            "lbbd built a schedule that fails verify: " + "; ".join(report.errors[:3])
+        )
+    bound = min(bound, best.makespan)
+    status = "optimal" if bound >= best.makespan else "time_limit"
+    return Result(
+        "lbbd",
+        variant,
+        status,
+        objective=best.makespan,
+        bound=bound,
+        runtime_s=runtime,
+        schedule=schedule,
+        stats=stats,
+    )

@@ -1,0 +1,60 @@
+"""``lbbd`` proves the same optima as CP-SAT, within its time limit, with verified schedules."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from easdst.compiled import synthetic
+from easdst.errors import SolverError
+from easdst.result import Variant
+from easdst.solvers import solve
+from easdst.verify import verify
+from formulation.lbbd import Evaluator, solve_fixed_assignment
+from tests.formulation.optima_cases import SEEDS, Case, proven_optima, random_case
+
+FIXED = [c for c in proven_optima() if c.variant.sequence == "fixed"]
+
+
+@pytest.mark.parametrize("case", FIXED, ids=lambda c: c.id)
+def test_lbbd_proves_the_shipped_optimum(case: Case) -> None:
+    res = solve(case.ci, "lbbd", case.variant, time_limit=30)  # solve() verifies the schedule
+    assert res.status == "optimal" and res.objective == case.optimum == res.bound
+
+
+@pytest.mark.parametrize("partition", [True, False], ids=["root-partition", "master-only"])
+@pytest.mark.parametrize("seed", SEEDS)
+def test_lbbd_proves_the_cpsat_optimum_on_random_instances(seed: int, partition: bool) -> None:
+    case = random_case(seed)
+    if case is None:
+        pytest.skip("CP-SAT proves this instance infeasible")
+    res = solve(case.ci, "lbbd", case.variant, time_limit=30, params={"partition": partition})
+    assert res.status == "optimal" and res.objective == case.optimum
+    assert res.schedule is not None and verify(res.schedule, case.ci, case.variant).ok
+
+
+def test_fixed_assignment_subproblem_matches_the_dp_when_capacity_is_loose() -> None:
+    ci = synthetic(seed=5, robots=2, tasks=6, capacity=2, battery=0.15)
+    variant = Variant("fixed", "full")
+    assign = np.array([0, 1, 0, 1, 0, 1])
+    ev = Evaluator(ci, variant)
+    got = ev.evaluate(assign)
+    status, value, _, sched = solve_fixed_assignment(ci, variant, assign, 0, ci.horizon(), 10)
+    assert status == "optimal" and sched is not None and got is not None
+    assert value is not None and value <= got.makespan
+    assert verify(sched.schedule(ci), ci, variant).ok
+
+
+def test_lbbd_respects_its_time_limit_as_wall_time() -> None:
+    ci = synthetic(seed=2, robots=3, tasks=14, capacity=1, battery=0.1)
+    t0 = time.perf_counter()
+    res = solve(ci, "lbbd", Variant(), time_limit=2.0)
+    assert time.perf_counter() - t0 < 4.0
+    assert res.bound is not None and res.objective is not None and res.bound <= res.objective
+
+
+def test_lbbd_refuses_free_sequences_with_a_fix() -> None:
+    with pytest.raises(SolverError, match="sequence=fixed"):
+        solve(synthetic(seed=0), "lbbd", Variant("free", "full"), time_limit=1)
