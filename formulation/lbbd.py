@@ -23,7 +23,10 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
   large-neighbourhood moves over the assignment (move a task off the latest robot, swap two
   tasks) evaluated by the DP; a schedule is built robot by robot, each DP respecting the
   bookings of the robots before it (SPEC 5 earliest fit), and Eq 17 is repaired by release
-  times (the wait repair).
+  times (the wait repair); then the best assignment is solved exactly by the subproblem.
+* **Root bound**: the ladder of :mod:`formulation.bounds` (flow LP, and the DP partition bound
+  when M <= 12) and, for ``charging=full`` and EU, the bisection column-generation bound of
+  :mod:`formulation.colgen` (routes priced by the DP over the acyclic task graph).
 
 Decision (master): the CP-SAT master over assignments, not column generation with bisection:
 the DP prices a given subset in microseconds, but pricing new columns is a resource-constrained
@@ -65,8 +68,11 @@ from formulation.bounds import (
 )
 
 DEFAULT_TIME_LIMIT = 60.0
-#: Share of the time spent on the incumbent (LNS) before the master starts.
-LNS_SHARE = 0.25
+#: Shares of the time limit: LNS on the incumbent, exact polish of its assignment (CP-SAT),
+#: the column-generation bound (:mod:`formulation.colgen`); the master gets the rest.
+LNS_SHARE = 0.4
+POLISH_SHARE = 0.05
+COLGEN_SHARE = 0.3
 
 
 # ============================================================================ evaluation
@@ -330,54 +336,94 @@ def solve_fixed_assignment(
 
 
 # ============================================================================ LNS
-def lns(ev: Evaluator, start: Evaluated, deadline: float, rng: np.random.Generator) -> Evaluated:
-    """Moves over the assignment, accepted when the makespan does not grow (module docstring)."""
+def lns(
+    ev: Evaluator, start: Evaluated, deadline: float, rng: np.random.Generator, floor: int = 0
+) -> Evaluated:
+    """Local search over the assignment until ``deadline`` (module docstring).
+
+    Moves: relocate a task, or swap two tasks, between two robots (the first robot is the
+    latest one with probability 0.7). A move is kept when (latest end, sum of ends) of the
+    capacity-relaxed DP ends does not grow; every improvement of the latest end is checked by
+    :meth:`Evaluator.evaluate` (capacity and Eq 17) before it becomes the incumbent. After
+    ``20 * M`` moves without a strict gain, three random relocations perturb the current point.
+    Stops at ``deadline``, at ``floor`` (a lower bound), or after ``max(2000, 300 M)`` moves
+    without a new incumbent.
+    """
     ci = ev.ci
     best = start
-    cur = np.array(start.assign, dtype=np.int64)
-    cur_ends_by_robot = {p.robot: p.end for p in start.plans}
-    cur_ends = [cur_ends_by_robot.get(r, 0) for r in range(ci.n_robots)]
-    n_r = ci.n_robots
-    if n_r < 2 or ci.n_tasks == 0:
+    n_r, m = ci.n_robots, ci.n_tasks
+    if n_r < 2 or m == 0:
         return best
+    cur = np.array(start.assign, dtype=np.int64)
+    by_robot = {p.robot: p.end for p in start.plans}
+    ends = [ev.dp.end(r, [int(t) for t in np.flatnonzero(cur == r)]) for r in range(n_r)]
+    if any(e is None for e in ends):
+        ends = [by_robot.get(r, 0) for r in range(n_r)]
+    cur_ends = [int(e) for e in ends]  # type: ignore[arg-type]
+    key = (max(cur_ends), sum(cur_ends))
     stall = 0
-    while time.perf_counter() < deadline and stall < 50 * ci.n_tasks:
-        cand = cur.copy()
-        late = int(np.argmax(cur_ends))
-        mine = np.flatnonzero(cand == late)
-        if len(mine) == 0:
+    since_best = 0
+    while time.perf_counter() < deadline and best.makespan > floor:
+        since_best += 1
+        if since_best > max(2000, 300 * m):
             break
-        j = int(rng.choice(mine))
-        other = int(rng.integers(n_r - 1))
-        other += other >= late
-        if rng.random() < 0.5:
-            cand[j] = other
-        else:
-            theirs = np.flatnonzero(cand == other)
-            cand[j] = other
-            if len(theirs):
-                cand[int(rng.choice(theirs))] = late
-        touched = {late, other}
-        ends = list(cur_ends)
+        if stall > 20 * m:
+            cand, new_ends = _perturb(ev, cur, cur_ends, rng)
+            if new_ends is not None:
+                cur, cur_ends = cand, new_ends
+                key = (max(cur_ends), sum(cur_ends))
+            stall = 0
+            continue
+        cand = cur.copy()
+        a = int(np.argmax(cur_ends)) if rng.random() < 0.7 else int(rng.integers(n_r))
+        mine = np.flatnonzero(cand == a)
+        if len(mine) == 0:
+            stall += 1
+            continue
+        b = int(rng.integers(n_r - 1))
+        b += b >= a
+        cand[int(rng.choice(mine))] = b
+        theirs = np.flatnonzero(cur == b)
+        if rng.random() < 0.5 and len(theirs):
+            cand[int(rng.choice(theirs))] = a
+        new_ends = list(cur_ends)
         ok = True
-        for r in touched:
-            e = ev.dp.end(r, [int(t) for t in np.flatnonzero(cand == r)], limit=best.makespan + 1)
+        for r in (a, b):
+            e = ev.dp.end(r, [int(t) for t in np.flatnonzero(cand == r)])
             if e is None:
                 ok = False
                 break
-            ends[r] = e
-        if not ok or max(ends) > best.makespan:
+            new_ends[r] = e
+        new_key = (max(new_ends), sum(new_ends)) if ok else None
+        if new_key is None or new_key > key:
             stall += 1
             continue
-        got = ev.evaluate(cand, limit=best.makespan + 1)
-        if got is None:
-            stall += 1
-            continue
-        stall = 0 if got.makespan < best.makespan else stall + 1
-        cur, cur_ends = cand, ends
-        if got.makespan <= best.makespan:
-            best = got
+        stall = 0 if new_key < key else stall + 1
+        cur, cur_ends, key = cand, new_ends, new_key
+        if key[0] < best.makespan:
+            got = ev.evaluate(cur, limit=best.makespan)
+            if got is not None:
+                best = got
+                since_best = 0
     return best
+
+
+def _perturb(
+    ev: Evaluator, cur: np.ndarray, ends: list[int], rng: np.random.Generator
+) -> tuple[np.ndarray, list[int] | None]:
+    """Three random relocations (kept whatever they cost, if every robot stays feasible)."""
+    cand = cur.copy()
+    n_r = ev.ci.n_robots
+    for _ in range(3):
+        j = int(rng.integers(ev.ci.n_tasks))
+        cand[j] = int(rng.integers(n_r))
+    new_ends = []
+    for r in range(n_r):
+        e = ev.dp.end(r, [int(t) for t in np.flatnonzero(cand == r)])
+        if e is None:
+            return cur, None
+        new_ends.append(e)
+    return cand, new_ends
 
 
 # ============================================================================ master
@@ -483,6 +529,36 @@ def _start(
     return best
 
 
+def _polish(
+    ci: CompiledInstance, variant: Variant, best: Evaluated, bound: int, seconds: float
+) -> Evaluated:
+    """The incumbent's assignment solved exactly (charging times and slots) by CP-SAT."""
+    if seconds <= 0.05:
+        return best
+    assign = np.array(best.assign, dtype=np.int64)
+    _, _, _, got = solve_fixed_assignment(ci, variant, assign, bound, best.makespan, seconds, best)
+    return got if got is not None and got.makespan < best.makespan else best
+
+
+def _column_bound(
+    ci: CompiledInstance,
+    variant: Variant,
+    best: Evaluated,
+    bound: int,
+    seconds: float,
+    stats: dict[str, Any],
+) -> int:
+    """The bisection column-generation bound, seeded with the incumbent's routes."""
+    from formulation.colgen import ColumnBound
+
+    cb = ColumnBound(ci, variant)
+    for p in best.plans:
+        cb.add_route(p.robot, list(p.tasks))
+    value = cb.bound(bound, best.makespan, seconds)
+    stats["colgen"] = {"bound": value, **cb.stats}
+    return value
+
+
 def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     """Solve ``ci`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
     t0 = time.perf_counter()
@@ -512,8 +588,18 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     stats["root_bound"] = root
     bound = root
     if best is not None and best.makespan > bound:
-        best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng)
+        best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng, bound)
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+        best = _polish(
+            ci, variant, best, bound, min(POLISH_SHARE * limit, deadline - time.perf_counter())
+        )
+        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    if (
+        best is not None
+        and best.makespan > bound
+        and (variant.charging == "full" or not variant.aware)
+    ):
+        bound = max(bound, _column_bound(ci, variant, best, bound, COLGEN_SHARE * limit, stats))
     mono = RobotDP(ci, variant, monotone=True)
     horizon = best.makespan if best is not None else int(ci.deadline.max(initial=0)) + 1
     eligible = np.ones((ci.n_robots, ci.n_tasks), dtype=bool)
