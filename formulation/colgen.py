@@ -52,10 +52,13 @@ def _price(
     mode: int,
     limit: int,
     max_labels: int,
-) -> tuple[float, np.ndarray, bool]:
-    """Best collected prize of a route ending by ``limit``, its tasks, and whether exact.
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Best collected prize of a route ending by ``limit``; up to ``n_out`` good routes.
 
-    ``exact`` is False when some node hit ``max_labels`` (the value is then a heuristic).
+    Returns the best prize, then per returned route its prize, its end and its tasks (rows of
+    a bool matrix), and whether the pricing was exact (False when some node hit
+    ``max_labels``: the value is then a heuristic). The routes are the best label of each end
+    node, best first.
     """
     m = len(pick)
     cap = 1024
@@ -150,12 +153,25 @@ def _price(
                 best_w = cw[oi]
                 best_lab = n
             n += 1
-    route = np.zeros(m, dtype=np.bool_)
-    li = best_lab
-    while li >= 0:
-        route[lnode[li]] = True
-        li = lpar[li]
-    return best_w, route, exact
+    node_best = np.full(m, -1, dtype=np.int64)
+    for li in range(n):
+        k = lnode[li]
+        if node_best[k] < 0 or lw[li] > lw[node_best[k]]:
+            node_best[k] = li
+    cands = node_best[node_best >= 0]
+    order = np.argsort(-lw[cands])
+    n_out = min(8, len(cands))
+    prizes = np.empty(n_out)
+    ends = np.empty(n_out, dtype=np.int64)
+    routes = np.zeros((n_out, m), dtype=np.bool_)
+    for q in range(n_out):
+        li = cands[order[q]]
+        prizes[q], ends[q] = lw[li], lt[li]
+        while li >= 0:
+            routes[q, lnode[li]] = True
+            li = lpar[li]
+    _ = best_lab
+    return best_w, prizes, ends, routes, exact
 
 
 class ColumnBound:
@@ -178,7 +194,9 @@ class ColumnBound:
         mask[tasks] = True
         self.columns.append((robot, mask, end))
 
-    def _price(self, r: int, prize: np.ndarray, limit: int) -> tuple[float, np.ndarray, bool]:
+    def _price(
+        self, r: int, prize: np.ndarray, limit: int
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]:
         d, ci = self.dp, self.ci
         return _price(  # type: ignore[no-any-return]
             int(ci.start_node[r]),
@@ -234,11 +252,13 @@ class ColumnBound:
             h.addCol(1.0, 0.0, inf, 1, np.array([j], np.int32), np.array([1.0]))
         seen: set[tuple[int, bytes]] = set()
 
-        def add(r: int, mask: np.ndarray) -> None:
+        def add(r: int, mask: np.ndarray, end: int | None = None) -> None:
             key = (r, mask.tobytes())
             if key in seen:
                 return
             seen.add(key)
+            if end is not None:  # keep for later thresholds (feasible for every T >= end)
+                self.columns.append((r, mask.copy(), end))
             rows = np.append(np.flatnonzero(mask), m + r).astype(np.int32)
             h.addCol(0.0, 0.0, inf, len(rows), rows, np.ones(len(rows)))
             self.stats["columns"] += 1
@@ -260,14 +280,15 @@ class ColumnBound:
             gain_sum, added, exact_all = 0.0, 0, True
             for r in range(n_r):
                 self.stats["pricings"] += 1
-                w, route, exact = self._price(r, prize, limit)
+                w, prizes, ends, routes, exact = self._price(r, prize, limit)
                 exact_all &= exact
                 gain = w - nu[r]
                 if exact:
                     gain_sum += max(0.0, gain)
-                if gain > 1e-9 and route.any():
-                    add(r, route)
-                    added += 1
+                for q in range(len(prizes)):
+                    if prizes[q] - nu[r] > 1e-9 and routes[q].any():
+                        add(r, routes[q], int(ends[q]))
+                        added += 1
             if exact_all and z - gain_sum > 1e-7:
                 return True  # the Lagrangian bound is already positive
             if added == 0:

@@ -73,6 +73,9 @@ DEFAULT_TIME_LIMIT = 60.0
 LNS_SHARE = 0.4
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
+#: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
+#: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
+MASTER_MAX_TASKS = 24
 
 
 # ============================================================================ evaluation
@@ -608,7 +611,16 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
             value = mono.bound(r, [j])
             eligible[r, j] = value is not None and (best is None or value < best.makespan)
     master = _Master(ci, variant)
-    if best is None or bound < best.makespan:
+    if best is not None and ci.n_tasks > MASTER_MAX_TASKS:
+        # the master does not move the bound at this size in a minute: search instead
+        while time.perf_counter() < deadline - 0.5 and best.makespan > bound:
+            got = lns(ev, best, deadline - 0.5, rng, bound)
+            improved = got.makespan < best.makespan
+            best = got
+            if not improved and time.perf_counter() < deadline - 0.5:
+                rng = np.random.default_rng(int(rng.integers(1 << 31)))
+        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    elif best is None or bound < best.makespan:
         master.build(bound, horizon - 1 if best is not None else horizon, eligible)
         bound, best = _loop(ci, variant, master, ev, mono, best, bound, deadline, stats, t0)
     stats["cuts"] = master.cuts
