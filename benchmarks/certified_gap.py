@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     done = {(r["instance"], r["solver"]) for r in data["rows"]}
     for part, name, ci in instances(args):
         if name not in data["ladder"]:
-            rungs = bound_ladder(ci, VARIANT)
+            rungs = bound_ladder(ci, VARIANT, lp_seconds=120)
             data["ladder"][name] = {
                 "part": part,
                 "rungs": {b.name: b.value for b in rungs},

@@ -268,6 +268,7 @@ def bound_ladder(
     variant: Variant,
     lp: bool = True,
     partition: bool = True,
+    lp_seconds: float | None = None,
 ) -> list[Bound]:
     """Every valid lower bound of ``ci`` for ``variant``, each with its time and assumptions.
 
@@ -281,6 +282,8 @@ def bound_ladder(
         Include the flow LP (its size grows with N * M^2).
     partition
         Include the partition bound when affordable (``PARTITION_MAX_TASKS``).
+    lp_seconds
+        Time limit of the flow LP (None: none); a limit hit gives no value.
     """
     eu = Variant(variant.sequence, "full", "unaware")
     rungs = [
@@ -317,7 +320,7 @@ def bound_ladder(
             _timed(
                 "flow-lp",
                 f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load",
-                lambda: flow_lp_bound(ci, variant),
+                lambda: flow_lp_bound(ci, variant, lp_seconds) or None,
             )
         )
     if variant.aware:

@@ -279,6 +279,8 @@ class ColumnBound:
             nu = np.clip(-duals[m:], 0.0, None)
             gain_sum, added, exact_all = 0.0, 0, True
             for r in range(n_r):
+                if time.perf_counter() > deadline:
+                    return None
                 self.stats["pricings"] += 1
                 w, prizes, ends, routes, exact = self._price(r, prize, limit)
                 exact_all &= exact

@@ -77,10 +77,12 @@ class _Builder:
         self.row_lo.extend([lo] * k)
         self.row_hi.extend([hi] * k)
 
-    def solve(self) -> float | None:
+    def solve(self, seconds: float | None = None) -> float | None:
         import highspy
 
         h = highspy.Highs()
+        if seconds is not None:
+            h.setOptionValue("time_limit", max(0.1, float(seconds)))
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         h.setOptionValue("solver", "ipm")  # with crossover: 4.1 s against 6.4 s (dual simplex)
@@ -102,8 +104,10 @@ class _Builder:
         return float(h.getInfo().objective_function_value)
 
 
-def flow_lp_value(ci: CompiledInstance, variant: Variant) -> float | None:
-    """The LP optimum (ds), or None when the LP is infeasible or fails (no bound then)."""
+def flow_lp_value(
+    ci: CompiledInstance, variant: Variant, seconds: float | None = None
+) -> float | None:
+    """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time."""
     m, n_r = ci.n_tasks, ci.n_robots
     if m == 0 or n_r == 0:
         return 0.0
@@ -205,12 +209,12 @@ def flow_lp_value(ci: CompiledInstance, variant: Variant) -> float | None:
             cap = float(ci.capacity[c])
             wc = np.concatenate(w_at[c])
             b.add_row(np.append(wc, T), np.append(np.ones(len(wc)), -cap), -np.inf, -cap * tail)
-    return b.solve()
+    return b.solve(seconds)
 
 
-def flow_lp_bound(ci: CompiledInstance, variant: Variant) -> int:
-    """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing)."""
-    value = flow_lp_value(ci, variant)
+def flow_lp_bound(ci: CompiledInstance, variant: Variant, seconds: float | None = None) -> int:
+    """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing in ``seconds``)."""
+    value = flow_lp_value(ci, variant, seconds)
     if value is None:
         return 0
     return int(np.ceil(value - 1e-6 * max(1.0, abs(value))))

@@ -60,6 +60,7 @@ from easdst.options import SolveOptions
 from easdst.result import Result, RobotSchedule, Schedule, Variant
 from easdst.verify import verify
 from formulation.bounds import (
+    LP_MAX_ARCS,
     arc_count,
     lower_bound,
     min_setup,
@@ -71,6 +72,7 @@ DEFAULT_TIME_LIMIT = 60.0
 #: Shares of the time limit: LNS on the incumbent, exact polish of its assignment (CP-SAT),
 #: the column-generation bound (:mod:`formulation.colgen`); the master gets the rest.
 LNS_SHARE = 0.4
+LP_SHARE = 0.15
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
@@ -581,10 +583,10 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     if best is not None:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     root = lower_bound(ci, variant)
-    if arc_count(ci, variant) > 12_000 and time.perf_counter() < t0 + 0.3 * limit:
+    if arc_count(ci, variant) > LP_MAX_ARCS:  # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
-        root = max(root, flow_lp_bound(ci, variant))
+        root = max(root, flow_lp_bound(ci, variant, LP_SHARE * limit))
     use_partition = bool(options.params.get("partition", True))
     part = partition_bound(ci, variant) if use_partition and ci.n_tasks <= 12 else None
     root = max(root, part or 0)
