@@ -95,3 +95,15 @@ def test_partition_bound_is_only_offered_for_fixed_sequences() -> None:
     ci = synthetic(seed=1, robots=2, tasks=5)
     assert partition_bound(ci, Variant("free", "full")) is None
     assert partition_bound(ci, Variant("fixed", "full")) is not None
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_column_generation_bound_never_exceeds_the_optimum(seed: int) -> None:
+    from formulation.colgen import ColumnBound
+
+    case = random_case(seed)
+    if case is None or (case.variant.aware and case.variant.charging == "partial"):
+        pytest.skip("infeasible, or partial charging (not covered by the column bound)")
+    cb = ColumnBound(case.ci, case.variant)
+    value = cb.bound(lower_bound(case.ci, case.variant), case.optimum + 200, 20)
+    assert value <= case.optimum
