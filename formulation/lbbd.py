@@ -347,7 +347,7 @@ def lns(
     """Local search over the assignment until ``deadline`` (module docstring).
 
     Moves: relocate a task, or swap two tasks, between two robots (the first robot is the
-    latest one with probability 0.7). A move is kept when (latest end, sum of ends) of the
+    latest one with probability 0.7, the second the earliest one with probability 0.5). A move is kept when (latest end, sum of ends) of the
     capacity-relaxed DP ends does not grow; every improvement of the latest end is checked by
     :meth:`Evaluator.evaluate` (capacity and Eq 17) before it becomes the incumbent. After
     ``20 * M`` moves without a strict gain, three random relocations perturb the current point.
@@ -385,8 +385,11 @@ def lns(
         if len(mine) == 0:
             stall += 1
             continue
-        b = int(rng.integers(n_r - 1))
-        b += b >= a
+        if rng.random() < 0.5:  # towards the robot that ends first
+            b = int(np.argmin([e if r != a else 1 << 60 for r, e in enumerate(cur_ends)]))
+        else:
+            b = int(rng.integers(n_r - 1))
+            b += b >= a
         cand[int(rng.choice(mine))] = b
         theirs = np.flatnonzero(cur == b)
         if rng.random() < 0.5 and len(theirs):
