@@ -72,7 +72,7 @@ DEFAULT_TIME_LIMIT = 60.0
 #: Shares of the time limit: LNS on the incumbent, exact polish of its assignment (CP-SAT),
 #: the column-generation bound (:mod:`formulation.colgen`); the master gets the rest.
 LNS_SHARE = 0.4
-LP_SHARE = 0.15
+LP_SHARE = 0.25
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
