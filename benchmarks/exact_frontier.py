@@ -10,6 +10,9 @@ Run as ``python -m benchmarks.exact_frontier [--robots 2 4 6] [--time-limit 60] 
 2. **Scenario A.** The bound, objective and gap each solver reaches within the limit on
    ``instances/paper/scenario-a-m{20,40,80}.json`` (skip with ``--no-scenario-a``).
 
+``--solvers lbbd`` (issue 13) runs on the ``sequence=fixed`` variants only; its frontier at
+N = 4, fixed/full/EA is also in ``benchmarks/certified_gap.py --part frontier``.
+
 Every schedule goes through :func:`easdst.solvers.solve`, which verifies it. The full run is
 long (N = 2, 4, 6 x 2 solvers x 6 variants x several sizes x up to the limit each); run a slice
 with ``--robots 2 --time-limit 5 --variants fixed/full/EA``. ``-o FILE`` writes the rows as
@@ -74,6 +77,8 @@ def run_frontier(args: argparse.Namespace) -> list[dict[str, Any]]:
     for n in args.robots:
         for solver in args.solvers:
             for label in args.variants:
+                if solver == "lbbd" and VARIANTS[label].sequence != "fixed":
+                    continue  # lbbd solves sequence=fixed only
                 out = frontier(
                     n,
                     solver,
@@ -107,6 +112,8 @@ def run_scenario_a(args: argparse.Namespace) -> list[dict[str, Any]]:
         ci = load_compiled(path)
         for solver in args.solvers:
             for label in args.variants:
+                if solver == "lbbd" and VARIANTS[label].sequence != "fixed":
+                    continue
                 res = solve(ci, solver, VARIANTS[label], time_limit=args.time_limit, workers=1)
                 row = _row(res, instance=path.stem, solver=solver, variant=label)
                 print(
