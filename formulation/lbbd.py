@@ -75,6 +75,9 @@ LNS_SHARE = 0.4
 LP_SHARE = 0.25
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
+#: Seconds kept free at the end for model building, reading and verifying (measured: a
+#: master loop at M = 15 overran a 60 s limit by 2.2 s without it, at load 10).
+SAFETY_S = 1.0
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
 #: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
 MASTER_MAX_TASKS = 24
@@ -647,11 +650,11 @@ def _loop(
     """Master, cuts, subproblems until the bound meets the incumbent or time runs out."""
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    while time.perf_counter() < deadline:
+    while time.perf_counter() < deadline - SAFETY_S:
         upper = best.makespan if best is not None else None
         if upper is not None and bound >= upper:
             return upper, best
-        solver.parameters.max_time_in_seconds = max(0.05, deadline - time.perf_counter())
+        solver.parameters.max_time_in_seconds = max(0.05, deadline - SAFETY_S - time.perf_counter())
         status = solver.solve(master.model)
         stats["iterations"] += 1
         if status == cp_model.INFEASIBLE:
@@ -682,7 +685,9 @@ def _loop(
             if bound >= got.makespan:
                 return got.makespan, best
         upper = best.makespan if best is not None else int(ci.horizon()) + 1
-        left = deadline - time.perf_counter()
+        left = deadline - SAFETY_S - time.perf_counter()
+        if left <= 0.05:
+            break
         status_s, value, sub_bound, sched = solve_fixed_assignment(
             ci, variant, assign, t_m, upper, left, hint=got
         )
