@@ -78,6 +78,11 @@ COLGEN_SHARE = 0.3
 #: Seconds kept free at the end for model building, reading and verifying (measured: a
 #: master loop at M = 15 overran a 60 s limit by 2.2 s without it, at load 10).
 SAFETY_S = 1.0
+#: For M <= MASTER_MAX_TASKS the master loop runs until this share of the limit, then the full
+#: CP-SAT model hinted with the incumbent gets the rest (measured: at the N = 4 frontier the
+#: master's bound stalls near the DP partition bound, 6178 against 6963 at M = 10, where CP-SAT
+#: alone proves optimality in 10 s).
+MASTER_UNTIL = 0.55
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
 #: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
 MASTER_MAX_TASKS = 24
@@ -570,6 +575,62 @@ def _column_bound(
     return value
 
 
+def _monolithic(
+    ci: CompiledInstance,
+    variant: Variant,
+    best: Evaluated,
+    bound: int,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[int, Evaluated]:
+    """The rest of the time: the full CP-SAT model, hinted with the incumbent.
+
+    Its proven bound is valid, so the larger of the two bounds is kept; a better schedule
+    replaces the incumbent (read back into plans for the result).
+    """
+    from formulation import cpsat
+
+    seconds = deadline - time.perf_counter()
+    if seconds < 1.0:
+        return bound, best
+    warm = Result("lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(ci))
+    res = cpsat.solve(ci, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
+    stats["cpsat_phase"] = {"status": res.status, "objective": res.objective, "bound": res.bound}
+    if res.bound is not None:
+        bound = max(bound, int(res.bound))
+    if res.objective is not None and res.schedule is not None and res.objective < best.makespan:
+        plans = _plans_of(ci, res.schedule)
+        if plans is not None:
+            best = Evaluated(int(res.objective), tuple(res.schedule.assignment(ci.n_tasks)), plans)
+            stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    return bound, best
+
+
+def _plans_of(ci: CompiledInstance, schedule: Schedule) -> list[RobotPlan] | None:
+    """Robot plans (tasks, starts, charges) read from a schedule with <= 1 charge per task."""
+    plans = []
+    for rs in sorted(schedule.robots, key=lambda r: r.robot):
+        tasks, starts, charges, pending = [], [], [], None
+        for e in rs.events:
+            if e.kind == "charge":
+                if pending is not None:
+                    return None
+                pending = e
+            elif e.kind == "task" and e.task is not None:
+                tasks.append(int(e.task))
+                starts.append(int(e.start))
+                if pending is not None:
+                    amount = pending.energy_after - pending.energy_before
+                    charges.append(
+                        Charge(int(e.task), int(pending.charger or 0), pending.start, amount)
+                    )
+                pending = None
+        end = max((e.end for e in rs.events if e.kind == "task"), default=0)
+        plans.append(RobotPlan(rs.robot, tuple(tasks), end, tuple(starts), tuple(charges)))
+    return plans
+
+
 def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     """Solve ``ci`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
     t0 = time.perf_counter()
@@ -630,7 +691,10 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     elif best is None or bound < best.makespan:
         master.build(bound, horizon - 1 if best is not None else horizon, eligible)
-        bound, best = _loop(ci, variant, master, ev, mono, best, bound, deadline, stats, t0)
+        loop_end = t0 + MASTER_UNTIL * limit
+        bound, best = _loop(ci, variant, master, ev, mono, best, bound, loop_end, stats, t0)
+        if best is not None and bound < best.makespan and not stats.get("master_infeasible"):
+            bound, best = _monolithic(ci, variant, best, bound, deadline - SAFETY_S, stats, t0)
     stats["cuts"] = master.cuts
     return _result(ci, variant, best, bound, stats, t0)
 
