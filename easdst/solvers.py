@@ -36,6 +36,7 @@ SOLVERS: dict[str, str] = {
     "pso": "heuristics.pso:solve",
     "ga": "heuristics.ga:solve",
     "ig": "heuristics.ig:solve",
+    "lbbd": "formulation.lbbd:solve",
 }
 
 
@@ -55,12 +56,14 @@ def _heuristic_params(module: str, defaults: str) -> Callable[[dict[str, Any], s
     return check
 
 
-def _decoder_params(*flags: str) -> Callable[[dict[str, Any], str | None], None]:
-    """The check of a decoder-rule solver: ``safety_factor`` (a positive number) and the named
-    decoder options (booleans)."""
+def _decoder_params(
+    *flags: str, safety: bool = True
+) -> Callable[[dict[str, Any], str | None], None]:
+    """The check of a decoder-rule solver: ``safety_factor`` (a positive number, unless
+    ``safety`` is False) and the named options (booleans)."""
     import math
 
-    known = ("safety_factor", *flags)
+    known = ("safety_factor", *flags) if safety else flags
 
     def check(params: dict[str, Any], backend: str | None) -> None:
         for key, value in params.items():
@@ -135,6 +138,7 @@ PARAM_CHECKS: dict[str, Callable[[dict[str, Any], str | None], None]] = {
     "apso": _heuristic_params("heuristics.apso", "APSO_DEFAULTS"),
     "pso": _heuristic_params("heuristics.pso", "PSO_DEFAULTS"),
     "ga": _heuristic_params("heuristics.ga", "GA_DEFAULTS"),
+    "lbbd": _decoder_params("partition", safety=False),
     "ig": lambda params, backend: importlib.import_module("heuristics.ig").parse_params(params),
     "greedy": _decoder_params(),
     "brute": _decoder_params("wait_repair"),

@@ -28,7 +28,16 @@ def _root() -> None:
     """easdst: instances, exact solvers, heuristics, benchmarks (SPEC section 10)."""
 
 
-COMMAND_MODULES = ("instance", "schedule", "bench", "swarm", "navigate", "demo", "export")
+COMMAND_MODULES = (
+    "instance",
+    "schedule",
+    "bench",
+    "swarm",
+    "navigate",
+    "demo",
+    "export",
+    "bound",
+)
 
 
 def _register_all() -> None:

@@ -108,7 +108,7 @@ def _summary_table(result: Any) -> Table:
 def solve_cmd(
     file: Path = typer.Argument(..., help="instance file (or `easdst compile --json` output)"),
     solver: str = typer.Option(
-        ..., "--solver", help="cpsat, milp[:backend], brute, greedy, apso, pso, ga, ig"
+        ..., "--solver", help="cpsat, milp[:backend], lbbd, brute, greedy, apso, pso, ga, ig"
     ),
     output: Path | None = typer.Option(None, "-o", "--output", help="Result JSON to write"),
     sequence: str = typer.Option(
