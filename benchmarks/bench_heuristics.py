@@ -12,7 +12,7 @@ time over that baseline, i.e. how much the heuristic's own work costs on top of 
 ``--small``: on ``instances/small/*.json`` (synthetic 3-robot, 7-task instances when the folder
 is empty), ``--runs`` (25) runs of each heuristic at paper settings from seeds spawned from one
 root (:func:`heuristics.base.spawn_seeds`); per heuristic the fraction of runs reaching the
-brute-force decoder-space optimum (``easdst.solvers.solve(ci, "brute")``), and the mean and
+brute-force decoder-space optimum (``easdst.solvers.solve(compiled, "brute")``), and the mean and
 worst relative error to it over the runs that found a feasible schedule (``feas`` is that
 fraction: a heuristic may end with no feasible particle on tight instances). Every result goes through ``easdst.solvers.solve`` and is verified.
 """
@@ -49,17 +49,17 @@ def scenario_a(tasks: int) -> CompiledInstance:
     return compile_instance(generate("paper-a", tasks=tasks, seed=0))
 
 
-def eval_time_per_candidate(ci: CompiledInstance, population: int, aware: bool) -> float:
+def eval_time_per_candidate(compiled: CompiledInstance, population: int, aware: bool) -> float:
     """Seconds per candidate of one batch-decoder call on ``population`` random particles."""
     from easdst.decoder.batch import evaluate
 
     rng = np.random.default_rng(0)
-    assign = rng.integers(0, ci.n_robots, size=(population, ci.n_tasks), dtype=np.int64)
-    evaluate(ci, assign, energy_aware=aware)  # compile / warm up
+    assign = rng.integers(0, compiled.n_robots, size=(population, compiled.n_tasks), dtype=np.int64)
+    evaluate(compiled, assign, energy_aware=aware)  # compile / warm up
     times = []
     for _ in range(5):
         t0 = time.perf_counter()
-        evaluate(ci, assign, energy_aware=aware)
+        evaluate(compiled, assign, energy_aware=aware)
         times.append(time.perf_counter() - t0)
     return float(np.median(times)) / population
 
@@ -73,13 +73,13 @@ def timing(tasks: list[int], populations: list[int], variant: Variant, full: boo
     for solver in SOLVERS:  # compile every Numba kernel before timing
         solve(warm, solver, variant, params={"population": 4, "iterations": 2})
     for m in tasks:
-        ci = scenario_a(m)
+        compiled = scenario_a(m)
         for s in populations:
-            per = eval_time_per_candidate(ci, s, variant.aware)
+            per = eval_time_per_candidate(compiled, s, variant.aware)
             for solver in SOLVERS:
                 params = {"population": s, **({"stall": 0} if full else {})}
                 t0 = time.perf_counter()
-                r = solve(ci, solver, variant, seed=0, params=params)
+                r = solve(compiled, solver, variant, seed=0, params=params)
                 wall = time.perf_counter() - t0
                 base = per * r.evaluations
                 print(
@@ -110,15 +110,15 @@ def small(runs: int, variant: Variant, root: int) -> None:
     )
     seeds = spawn_seeds(root, runs)
     totals: dict[str, list[float]] = {s: [] for s in SOLVERS}
-    for name, ci in small_instances():
-        opt = solve(ci, "brute", variant)
+    for name, compiled in small_instances():
+        opt = solve(compiled, "brute", variant)
         if opt.objective is None:
             print(f"{name:>24} no feasible particle: skipped")
             continue
         ref = int(opt.objective)
         for solver in SOLVERS:
             t0 = time.perf_counter()
-            rs = [solve(ci, solver, variant, seed=k) for k in seeds]
+            rs = [solve(compiled, solver, variant, seed=k) for k in seeds]
             wall = (time.perf_counter() - t0) / runs
             vals = np.array([r.objective if r.objective is not None else np.inf for r in rs])
             if (vals < ref).any():
@@ -129,7 +129,7 @@ def small(runs: int, variant: Variant, root: int) -> None:
             rel = (found - ref) / ref * 100 if len(found) else np.array([np.nan])
             its = np.mean([r.iterations for r in rs])
             print(
-                f"{name:>24} {ci.n_robots:>2} {ci.n_tasks:>2} {ref:>6} {solver:>6} {hit:>5.2f} "
+                f"{name:>24} {compiled.n_robots:>2} {compiled.n_tasks:>2} {ref:>6} {solver:>6} {hit:>5.2f} "
                 f"{len(found) / runs:>5.2f} {rel.mean():>6.2f} {rel.max():>6.2f} {its:>5.1f} "
                 f"{wall:>7.3f}",
                 flush=True,

@@ -74,10 +74,10 @@ def warm_up() -> None:
     from easdst.result import Variant
     from easdst.solvers import solve
 
-    ci = synthetic(robots=2, tasks=6, seed=0)
+    compiled = synthetic(robots=2, tasks=6, seed=0)
     for solver in ("apso", "pso", "ga"):
         for variant in (Variant(), Variant(energy="unaware")):
-            solve(ci, solver, variant, params={"population": 10, "iterations": 3})
+            solve(compiled, solver, variant, params={"population": 10, "iterations": 3})
 
 
 def numbers(store: Path) -> list[tuple]:

@@ -74,9 +74,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     data = _load(args.output if args.resume else None)
     data["command"] = "python -m benchmarks.certified_gap " + " ".join(args.argv)
     done = {(r["instance"], r["solver"]) for r in data["rows"]}
-    for part, name, ci in instances(args):
+    for part, name, compiled in instances(args):
         if name not in data["ladder"]:
-            rungs = bound_ladder(ci, VARIANT, lp_seconds=120)
+            rungs = bound_ladder(compiled, VARIANT, lp_seconds=120)
             data["ladder"][name] = {
                 "part": part,
                 "rungs": {b.name: b.value for b in rungs},
@@ -88,13 +88,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             if (name, solver) in done:
                 continue
             t0 = time.perf_counter()
-            res = solve(ci, solver, VARIANT, time_limit=args.time_limit, seed=0, workers=1)
+            res = solve(compiled, solver, VARIANT, time_limit=args.time_limit, seed=0, workers=1)
             wall = time.perf_counter() - t0
             row = {
                 "part": part,
                 "instance": name,
-                "robots": ci.n_robots,
-                "tasks": ci.n_tasks,
+                "robots": compiled.n_robots,
+                "tasks": compiled.n_tasks,
                 "solver": solver,
                 "status": res.status,
                 "objective": res.objective,

@@ -20,7 +20,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from easdst.compiled import CompiledInstance, synthetic  # noqa: E402
 from easdst.decoder.batch import evaluate  # noqa: E402
-from easdst.decoder.reference import decode  # noqa: E402
+from easdst.decoder.plain import decode  # noqa: E402
 
 
 def instance(tasks: int, use_synthetic: bool) -> CompiledInstance:
@@ -37,21 +37,21 @@ def instance(tasks: int, use_synthetic: bool) -> CompiledInstance:
 
 
 def measure(
-    ci: CompiledInstance, size: int, repeat: int, seed: int = 0
+    compiled: CompiledInstance, size: int, repeat: int, seed: int = 0
 ) -> tuple[float, float, float]:
     """(reference ns, batch ns, share of feasible particles) per task per particle."""
     rng = np.random.default_rng(seed)
-    pop = rng.integers(0, ci.n_robots, size=(size, ci.n_tasks))
-    work = size * ci.n_tasks
-    evaluate(ci, pop[:2])  # compile / load the JIT cache
+    pop = rng.integers(0, compiled.n_robots, size=(size, compiled.n_tasks))
+    work = size * compiled.n_tasks
+    evaluate(compiled, pop[:2])  # compile / load the JIT cache
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        ev = evaluate(ci, pop)
+        ev = evaluate(compiled, pop)
         best = min(best, time.perf_counter() - t0)
     t0 = time.perf_counter()
     for s in range(size):
-        decode(ci, pop[s])
+        decode(compiled, pop[s])
     ref = time.perf_counter() - t0
     return ref / work * 1e9, best / work * 1e9, float(ev.feasible.mean())
 
@@ -64,8 +64,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'S':>5} {'M':>3} {'reference ns':>13} {'batch ns':>9} {'ratio':>7} {'feasible':>8}")
     for size in (100, 1000):
         for tasks in (10, 50, 80):
-            ci = instance(tasks, args.synthetic)
-            ref, batch, feasible = measure(ci, size, args.repeat)
+            compiled = instance(tasks, args.synthetic)
+            ref, batch, feasible = measure(compiled, size, args.repeat)
             print(
                 f"{size:>5} {tasks:>3} {ref:>13.0f} {batch:>9.1f} {ref / batch:>7.0f} {feasible:>8.2f}"
             )

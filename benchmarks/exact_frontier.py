@@ -54,10 +54,10 @@ def frontier(
     """Grow M until ``solver`` stops proving optimality; the last proven size and the next."""
     proven: dict[str, Any] | None = None
     for m in range(max(robots, 2), max_tasks + 1, step):
-        ci = compile_instance(
+        compiled = compile_instance(
             generate("random", robots=robots, tasks=m, seed=seed, **FRONTIER_KNOBS)
         )
-        res = solve(ci, solver, variant, time_limit=limit, seed=0, workers=1)
+        res = solve(compiled, solver, variant, time_limit=limit, seed=0, workers=1)
         row = _row(res, tasks=m)
         if res.status not in ("optimal", "infeasible"):
             return {"largest_proven": proven, "next": row}
@@ -109,12 +109,14 @@ def run_scenario_a(args: argparse.Namespace) -> list[dict[str, Any]]:
         if not path.exists():
             print(f"{path.name}: missing, skipped")
             continue
-        ci = load_compiled(path)
+        compiled = load_compiled(path)
         for solver in args.solvers:
             for label in args.variants:
                 if solver == "lbbd" and VARIANTS[label].sequence != "fixed":
                     continue
-                res = solve(ci, solver, VARIANTS[label], time_limit=args.time_limit, workers=1)
+                res = solve(
+                    compiled, solver, VARIANTS[label], time_limit=args.time_limit, workers=1
+                )
                 row = _row(res, instance=path.stem, solver=solver, variant=label)
                 print(
                     f"{path.stem:20} {solver:7} {label:16} {row['status']:10} "

@@ -53,25 +53,31 @@ def main(argv: list[str] | None = None) -> None:
     ]
     t_all = time.perf_counter()
     for path in INSTANCES:
-        ci = load_compiled(path)
+        compiled = load_compiled(path)
         for solver, params, _ in PLANS:
             for energy in ("aware", "unaware"):
                 res = solve(
-                    ci, solver, Variant("fixed", "full", energy), params=params, time_limit=300
+                    compiled,
+                    solver,
+                    Variant("fixed", "full", energy),
+                    params=params,
+                    time_limit=300,
                 )
                 if res.schedule is None:
-                    lines.append(f"| {ci.name} | {solver} | {energy} | no plan | | | | | | |")
+                    lines.append(f"| {compiled.name} | {solver} | {energy} | no plan | | | | | | |")
                     continue
                 t0 = time.perf_counter()
-                rep = simulate(ci, res, trials=args.trials, noise=Noise.named("paper"), seed=0)
+                rep = simulate(
+                    compiled, res, trials=args.trials, noise=Noise.named("paper"), seed=0
+                )
                 mc = time.perf_counter() - t0
-                col = all_column(ci.n_robots)
+                col = all_column(compiled.n_robots)
                 te, ee = (
                     rep.time_error.get(col, (float("nan"), 0)),
                     rep.energy_error.get(col, (float("nan"), 0)),
                 )
                 lines.append(
-                    f"| {ci.name} | {solver} | {'EA' if energy == 'aware' else 'EU'} | "
+                    f"| {compiled.name} | {solver} | {'EA' if energy == 'aware' else 'EU'} | "
                     f"{(res.objective or 0) / 10:.1f} | {100 * rep.success_rate:.1f} | "
                     f"{rep.depletions} | {rep.deadline_miss_trials} | {te[0]:.2f} | {ee[0]:.2f} | "
                     f"{mc:.1f} |"

@@ -63,135 +63,141 @@ LP_MAX_ARCS = 12_000
 PARTITION_MAX_TASKS = 14
 
 
-def shortest_times(ci: CompiledInstance) -> np.ndarray:
+def shortest_times(compiled: CompiledInstance) -> np.ndarray:
     """All-pairs shortest travel time (ds) over empty legs and tasks (pick -> drop)."""
-    dist = ci.leg_time.astype(np.int64).copy()
-    for j in range(ci.n_tasks):
-        p, d = int(ci.pick_node[j]), int(ci.drop_node[j])
-        dist[p, d] = min(dist[p, d], int(ci.task_time[j]))
+    dist = compiled.leg_time.astype(np.int64).copy()
+    for j in range(compiled.n_tasks):
+        p, d = int(compiled.pick_node[j]), int(compiled.drop_node[j])
+        dist[p, d] = min(dist[p, d], int(compiled.task_time[j]))
     np.fill_diagonal(dist, 0)
-    for k in range(ci.n_nodes):
+    for k in range(compiled.n_nodes):
         dist = np.minimum(dist, dist[:, k : k + 1] + dist[k : k + 1, :])
     return dist
 
 
-def single_task_bound(ci: CompiledInstance) -> int:
+def single_task_bound(compiled: CompiledInstance) -> int:
     """Latest over tasks of the earliest possible end of that task (see module docstring)."""
-    if ci.n_tasks == 0:
+    if compiled.n_tasks == 0:
         return 0
-    dist = shortest_times(ci)
-    reach = dist[np.ix_(ci.start_node, ci.pick_node)].min(axis=0)
-    return int((reach + ci.task_time).max())
+    dist = shortest_times(compiled)
+    reach = dist[np.ix_(compiled.start_node, compiled.pick_node)].min(axis=0)
+    return int((reach + compiled.task_time).max())
 
 
 def _predecessor_nodes(
-    ci: CompiledInstance, task: int, variant: Variant, robot: int | None = None
+    compiled: CompiledInstance, task: int, variant: Variant, robot: int | None = None
 ) -> list[int]:
     """Nodes from which a robot (any, or ``robot``) can drive its last leg into ``pick[task]``."""
-    starts = ci.start_node if robot is None else ci.start_node[[robot]]
+    starts = compiled.start_node if robot is None else compiled.start_node[[robot]]
     nodes = [int(s) for s in starts]
-    others = range(task) if variant.sequence == "fixed" else range(ci.n_tasks)
-    nodes += [int(ci.drop_node[i]) for i in others if i != task]
+    others = range(task) if variant.sequence == "fixed" else range(compiled.n_tasks)
+    nodes += [int(compiled.drop_node[i]) for i in others if i != task]
     if variant.aware:
-        nodes += [int(c) for c in ci.charger_node]
+        nodes += [int(c) for c in compiled.charger_node]
     return nodes
 
 
-def min_setup(ci: CompiledInstance, variant: Variant, robot: int | None = None) -> np.ndarray:
+def min_setup(compiled: CompiledInstance, variant: Variant, robot: int | None = None) -> np.ndarray:
     """Per task, the shortest leg into its pick point from a node that can precede it."""
-    pick = ci.pick_node
+    pick = compiled.pick_node
     return np.array(
         [
             min(
-                int(ci.leg_time[p, int(pick[j])]) for p in _predecessor_nodes(ci, j, variant, robot)
+                int(compiled.leg_time[p, int(pick[j])])
+                for p in _predecessor_nodes(compiled, j, variant, robot)
             )
-            for j in range(ci.n_tasks)
+            for j in range(compiled.n_tasks)
         ],
         dtype=np.int64,
     )
 
 
-def min_setup_drain(ci: CompiledInstance, variant: Variant, robot: int | None = None) -> np.ndarray:
+def min_setup_drain(
+    compiled: CompiledInstance, variant: Variant, robot: int | None = None
+) -> np.ndarray:
     """Per task, the smallest net drain of a leg into its pick point (any robot, or ``robot``)."""
-    net = ci.leg_net()
+    net = compiled.leg_net()
     return np.array(
         [
             min(
-                int(net[p, int(ci.pick_node[j])]) for p in _predecessor_nodes(ci, j, variant, robot)
+                int(net[p, int(compiled.pick_node[j])])
+                for p in _predecessor_nodes(compiled, j, variant, robot)
             )
-            for j in range(ci.n_tasks)
+            for j in range(compiled.n_tasks)
         ],
         dtype=np.int64,
     )
 
 
-def forced_charge_time(ci: CompiledInstance, variant: Variant) -> int:
+def forced_charge_time(compiled: CompiledInstance, variant: Variant) -> int:
     """Least total charging time (ds) of the fleet: its net drain minus its initial energy."""
-    if not variant.aware or not ci.n_chargers or not ci.n_tasks:
+    if not variant.aware or not compiled.n_chargers or not compiled.n_tasks:
         return 0
-    drain = int((ci.task_net() + min_setup_drain(ci, variant)).sum())
-    deficit = drain - int(ci.e0.sum())
-    return max(0, -(-deficit // int(ci.charge_rate.max())))
+    drain = int((compiled.task_net() + min_setup_drain(compiled, variant)).sum())
+    deficit = drain - int(compiled.e0.sum())
+    return max(0, -(-deficit // int(compiled.charge_rate.max())))
 
 
-def charger_bound(ci: CompiledInstance, variant: Variant) -> int:
+def charger_bound(compiled: CompiledInstance, variant: Variant) -> int:
     """Forced charging spread over the chargers' slots, then one leg and task (docstring)."""
-    charge = forced_charge_time(ci, variant)
+    charge = forced_charge_time(compiled, variant)
     if charge == 0:
         return 0
     tail = min(
-        int(ci.leg_time[int(c), int(ci.pick_node[j])]) + int(ci.task_time[j])
-        for c in ci.charger_node
-        for j in range(ci.n_tasks)
+        int(compiled.leg_time[int(c), int(compiled.pick_node[j])]) + int(compiled.task_time[j])
+        for c in compiled.charger_node
+        for j in range(compiled.n_tasks)
     )
-    return -(-charge // int(ci.capacity.sum())) + tail
+    return -(-charge // int(compiled.capacity.sum())) + tail
 
 
-def work_bound(ci: CompiledInstance, variant: Variant) -> int:
+def work_bound(compiled: CompiledInstance, variant: Variant) -> int:
     """Total work (tasks, cheapest incoming legs, forced charging) spread over all robots."""
-    if ci.n_tasks == 0 or ci.n_robots == 0:
+    if compiled.n_tasks == 0 or compiled.n_robots == 0:
         return 0
-    work = int((ci.task_time + min_setup(ci, variant)).sum())
-    total = work + forced_charge_time(ci, variant)
-    return -(-total // ci.n_robots)
+    work = int((compiled.task_time + min_setup(compiled, variant)).sum())
+    total = work + forced_charge_time(compiled, variant)
+    return -(-total // compiled.n_robots)
 
 
-def cheap_bound(ci: CompiledInstance, variant: Variant) -> int:
+def cheap_bound(compiled: CompiledInstance, variant: Variant) -> int:
     """The best of the closed-form bounds (single task, work, charger)."""
-    return max(single_task_bound(ci), work_bound(ci, variant), charger_bound(ci, variant))
+    return max(
+        single_task_bound(compiled), work_bound(compiled, variant), charger_bound(compiled, variant)
+    )
 
 
-def dp_single_bound(ci: CompiledInstance, variant: Variant) -> int:
+def dp_single_bound(compiled: CompiledInstance, variant: Variant) -> int:
     """``max_j min_r f'_r({j})``: the DP of each task alone on its best robot (docstring)."""
-    if ci.n_tasks == 0:
+    if compiled.n_tasks == 0:
         return 0
-    dp = RobotDP(ci, variant, monotone=True)
+    dp = RobotDP(compiled, variant, monotone=True)
     best = 0
-    for j in range(ci.n_tasks):
-        ends = [dp.bound(r, [j]) for r in range(ci.n_robots)]
+    for j in range(compiled.n_tasks):
+        ends = [dp.bound(r, [j]) for r in range(compiled.n_robots)]
         finite = [e for e in ends if e is not None]
         if not finite:
-            return ci.horizon() + 1  # no robot can do task j at all: infeasible instance
+            return compiled.horizon() + 1  # no robot can do task j at all: infeasible instance
         best = max(best, min(finite))
     return best
 
 
-def arc_count(ci: CompiledInstance, variant: Variant) -> int:
+def arc_count(compiled: CompiledInstance, variant: Variant) -> int:
     """Robot-arcs of the flow LP (its size driver)."""
-    m = ci.n_tasks
+    m = compiled.n_tasks
     per_robot = m * (m + 1) // 2 if variant.sequence == "fixed" else m * m
-    return ci.n_robots * per_robot
+    return compiled.n_robots * per_robot
 
 
-def lower_bound(ci: CompiledInstance, variant: Variant) -> int:
+def lower_bound(compiled: CompiledInstance, variant: Variant) -> int:
     """The best valid lower bound that is cheap enough to compute at every solve (docstring)."""
-    best = max(cheap_bound(ci, variant), dp_single_bound(ci, variant))
+    best = max(cheap_bound(compiled, variant), dp_single_bound(compiled, variant))
     if variant.aware:  # the EU relaxation: EA only adds constraints
-        best = max(best, work_bound(ci, Variant(variant.sequence, "full", "unaware")))
-    if arc_count(ci, variant) <= LP_MAX_ARCS:
+        best = max(best, work_bound(compiled, Variant(variant.sequence, "full", "unaware")))
+    if arc_count(compiled, variant) <= LP_MAX_ARCS:
         from formulation.flow_lp import flow_lp_bound
 
-        best = max(best, flow_lp_bound(ci, variant))
+        best = max(best, flow_lp_bound(compiled, variant))
     return best
 
 
@@ -221,13 +227,13 @@ def _min_max_partition(f: np.ndarray) -> int:
     return g[n_sub - 1]
 
 
-def subset_values(ci: CompiledInstance, variant: Variant) -> np.ndarray:
+def subset_values(compiled: CompiledInstance, variant: Variant) -> np.ndarray:
     """``f[r, mask]``: the per-robot DP bound of robot r on the task subset ``mask``."""
-    m = ci.n_tasks
-    dp = RobotDP(ci, variant)
+    m = compiled.n_tasks
+    dp = RobotDP(compiled, variant)
     inf = np.int64(2**62)
-    f = np.full((ci.n_robots, 1 << m), inf, dtype=np.int64)
-    for r in range(ci.n_robots):
+    f = np.full((compiled.n_robots, 1 << m), inf, dtype=np.int64)
+    for r in range(compiled.n_robots):
         for mask in range(1 << m):
             tasks = [j for j in range(m) if mask >> j & 1]
             value = dp.bound(r, tasks)
@@ -236,14 +242,14 @@ def subset_values(ci: CompiledInstance, variant: Variant) -> np.ndarray:
     return f
 
 
-def partition_bound(ci: CompiledInstance, variant: Variant) -> int | None:
+def partition_bound(compiled: CompiledInstance, variant: Variant) -> int | None:
     """The DP min-max partition bound (``sequence=fixed``; None when not affordable)."""
-    if variant.sequence != "fixed" or ci.n_tasks > PARTITION_MAX_TASKS:
+    if variant.sequence != "fixed" or compiled.n_tasks > PARTITION_MAX_TASKS:
         return None
-    if ci.n_tasks == 0:
+    if compiled.n_tasks == 0:
         return 0
-    value = int(_min_max_partition(subset_values(ci, variant)))
-    return value if value < 2**62 else ci.horizon() + 1
+    value = int(_min_max_partition(subset_values(compiled, variant)))
+    return value if value < 2**62 else compiled.horizon() + 1
 
 
 # ------------------------------------------------------------------ the ladder
@@ -264,17 +270,17 @@ def _timed(name: str, assumes: str, fn: object) -> Bound:
 
 
 def bound_ladder(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     lp: bool = True,
     partition: bool = True,
     lp_seconds: float | None = None,
 ) -> list[Bound]:
-    """Every valid lower bound of ``ci`` for ``variant``, each with its time and assumptions.
+    """Every valid lower bound of ``compiled`` for ``variant``, each with its time and assumptions.
 
     Parameters
     ----------
-    ci
+    compiled
         The instance.
     variant
         The variant the bounds hold for.
@@ -290,22 +296,22 @@ def bound_ladder(
         _timed(
             "single-task",
             "some robot drives to each task and performs it",
-            lambda: single_task_bound(ci),
+            lambda: single_task_bound(compiled),
         ),
         _timed(
             "work",
             "total task, setup and forced charging time over N robots",
-            lambda: work_bound(ci, variant),
+            lambda: work_bound(compiled, variant),
         ),
         _timed(
             "charger",
             "forced charging over the chargers' slots, then a leg and a task",
-            lambda: charger_bound(ci, variant),
+            lambda: charger_bound(compiled, variant),
         ),
         _timed(
             "dp-single",
             "per-robot DP of each task alone (capacity relaxed)",
-            lambda: dp_single_bound(ci, variant),
+            lambda: dp_single_bound(compiled, variant),
         ),
     ]
     if lp:
@@ -320,22 +326,24 @@ def bound_ladder(
             _timed(
                 "flow-lp",
                 f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load",
-                lambda: flow_lp_bound(ci, variant, lp_seconds) or None,
+                lambda: flow_lp_bound(compiled, variant, lp_seconds) or None,
             )
         )
     if variant.aware:
         rungs.append(
             _timed(
-                "eu-work", "EU relaxation: work bound without energy", lambda: work_bound(ci, eu)
+                "eu-work",
+                "EU relaxation: work bound without energy",
+                lambda: work_bound(compiled, eu),
             )
         )
-    if partition and variant.sequence == "fixed" and ci.n_tasks <= PARTITION_MAX_TASKS:
+    if partition and variant.sequence == "fixed" and compiled.n_tasks <= PARTITION_MAX_TASKS:
         what = "exact" if variant.charging == "full" or not variant.aware else "lazy-charging"
         rungs.append(
             _timed(
                 "dp-partition",
                 f"min over partitions of max per-robot DP ({what}; capacity and Eq 17 relaxed)",
-                lambda: partition_bound(ci, variant),
+                lambda: partition_bound(compiled, variant),
             )
         )
     return rungs

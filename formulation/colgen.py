@@ -177,9 +177,11 @@ def _price(
 class ColumnBound:
     """The bisection column-generation bound of one instance (module docstring)."""
 
-    def __init__(self, ci: CompiledInstance, variant: Variant, max_labels: int = 4000) -> None:
-        self.ci, self.variant = ci, variant
-        self.dp = RobotDP(ci, variant, monotone=True)
+    def __init__(
+        self, compiled: CompiledInstance, variant: Variant, max_labels: int = 4000
+    ) -> None:
+        self.compiled, self.variant = compiled, variant
+        self.dp = RobotDP(compiled, variant, monotone=True)
         if self.dp.mode not in (MODE_FULL, MODE_UNAWARE):
             raise ValueError("the column bound covers charging=full and EU only")
         self.max_labels = max_labels
@@ -190,18 +192,18 @@ class ColumnBound:
         end = self.dp.bound(robot, tasks)
         if end is None:
             return
-        mask = np.zeros(self.ci.n_tasks, dtype=bool)
+        mask = np.zeros(self.compiled.n_tasks, dtype=bool)
         mask[tasks] = True
         self.columns.append((robot, mask, end))
 
     def _price(
         self, r: int, prize: np.ndarray, limit: int
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]:
-        d, ci = self.dp, self.ci
+        d, compiled = self.dp, self.compiled
         return _price(  # type: ignore[no-any-return]
-            int(ci.start_node[r]),
-            int(ci.e0[r]),
-            int(ci.e_max[r]),
+            int(compiled.start_node[r]),
+            int(compiled.e0[r]),
+            int(compiled.e_max[r]),
             d.leg_time,
             d.leg_net,
             d.pick,
@@ -222,8 +224,8 @@ class ColumnBound:
         """True: no schedule ends by ``limit`` (proven); False: the LP is feasible; None: time."""
         import highspy
 
-        ci = self.ci
-        m, n_r = ci.n_tasks, ci.n_robots
+        compiled = self.compiled
+        m, n_r = compiled.n_tasks, compiled.n_robots
         self.stats["tests"] += 1
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)

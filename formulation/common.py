@@ -4,7 +4,7 @@ Both :mod:`formulation.cpsat` and :mod:`formulation.milp` solve for the same thi
 :class:`RoutePlan`: per robot, the sequence of its tasks, and before each task an optional
 charging detour (SPEC section 4: "before any task it may detour to a charger: drive there, wait
 for a free slot, charge, drive to the task's pick point"). (The name keeps it apart from the
-decoder's task placement, :class:`easdst.decoder.reference.Plan`.) A :class:`Visit` fixes the
+decoder's task placement, :class:`easdst.decoder.plain.Plan`.) A :class:`Visit` fixes the
 times the model chose (charge start and amount, task start); :func:`plan_to_schedule` turns it
 into the contiguous event list of SPEC section 6 with exact, unclamped energy bookkeeping
 (``easdst/compiled.py``):
@@ -43,7 +43,7 @@ from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.greedy import greedy_assignment
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.errors import SolverError
 from easdst.result import Event, Result, RobotSchedule, Schedule, Variant
 from easdst.verify import verify

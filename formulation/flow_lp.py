@@ -105,23 +105,23 @@ class _Builder:
 
 
 def flow_lp_value(
-    ci: CompiledInstance, variant: Variant, seconds: float | None = None
+    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
 ) -> float | None:
     """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time."""
-    m, n_r = ci.n_tasks, ci.n_robots
+    m, n_r = compiled.n_tasks, compiled.n_robots
     if m == 0 or n_r == 0:
         return 0.0
     b = _Builder()
     T = b.add_cols(1, 0.0, np.inf, 1.0)[0]
     fixed = variant.sequence == "fixed"
-    aware = variant.aware and ci.n_chargers > 0
-    lt, ln = ci.leg_time.astype(float), ci.leg_net().astype(float)
-    tt, tn = ci.task_time.astype(float), ci.task_net().astype(float)
-    pick, drop, cnode = ci.pick_node, ci.drop_node, ci.charger_node
-    rho = float(ci.charge_rate.max()) if ci.n_chargers else 1.0
-    orders = sorted(set(int(o) for o in ci.order_of))
+    aware = variant.aware and compiled.n_chargers > 0
+    lt, ln = compiled.leg_time.astype(float), compiled.leg_net().astype(float)
+    tt, tn = compiled.task_time.astype(float), compiled.task_net().astype(float)
+    pick, drop, cnode = compiled.pick_node, compiled.drop_node, compiled.charger_node
+    rho = float(compiled.charge_rate.max()) if compiled.n_chargers else 1.0
+    orders = sorted(set(int(o) for o in compiled.order_of))
     cover: list[list[np.ndarray]] = [[] for _ in range(m)]
-    w_at: list[list[np.ndarray]] = [[] for _ in range(ci.n_chargers)]
+    w_at: list[list[np.ndarray]] = [[] for _ in range(compiled.n_chargers)]
     # predecessor pairs (a, j), a = -1 the robot's start
     pa, pj = [], []
     for j in range(m):
@@ -131,7 +131,7 @@ def flow_lp_value(
     pa_arr, pj_arr = np.array(pa), np.array(pj)
     n_arc = len(pa_arr)
     for r in range(n_r):
-        src = np.where(pa_arr < 0, int(ci.start_node[r]), drop[np.maximum(pa_arr, 0)])
+        src = np.where(pa_arr < 0, int(compiled.start_node[r]), drop[np.maximum(pa_arr, 0)])
         dst = pick[pj_arr]
         x = b.add_cols(n_arc, 0.0, 1.0)
         ends = b.add_cols(m, 0.0, 1.0)
@@ -143,16 +143,16 @@ def flow_lp_value(
         out_cols = [[x, pa_arr]]
         det: list[tuple[np.ndarray, np.ndarray, dict[int, int]]] = []
         if aware:
-            e_max = float(ci.e_max[r])
-            for c in range(ci.n_chargers):
-                cn, rate = int(cnode[c]), float(ci.charge_rate[c])
+            e_max = float(compiled.e_max[r])
+            for c in range(compiled.n_chargers):
+                cn, rate = int(cnode[c]), float(compiled.charge_rate[c])
                 z = b.add_cols(n_arc, 0.0, 1.0)
                 t_z = lt[src, cn] + lt[cn, dst] + tt[pj_arr]
                 d_z = ln[src, cn] + ln[cn, dst] + tn[pj_arr]
                 # charging time (ds) at c before the tasks of each order, w <= e_max/rate * z
                 w = {o: int(b.add_cols(1, 0.0, np.inf)[0]) for o in orders}
                 for o in orders:
-                    into = z[ci.order_of[pj_arr] == o]
+                    into = z[compiled.order_of[pj_arr] == o]
                     b.add_row(
                         np.append(into, w[o]),
                         np.append(np.full(len(into), -e_max / rate), 1.0),
@@ -185,11 +185,11 @@ def flow_lp_value(
         b.add_row(np.append(tc, T), np.append(tv, -1.0), -np.inf, 0.0)
         if aware:
             ec = np.concatenate(en_cols + [ends])
-            ev = np.concatenate(en_vals + [ci.reserve.astype(float) / rho])
-            b.add_row(ec, ev, -np.inf, float(ci.e0[r]) / rho)
+            ev = np.concatenate(en_vals + [compiled.reserve.astype(float) / rho])
+            b.add_row(ec, ev, -np.inf, float(compiled.e0[r]) / rho)
         for o in orders[:-1] if orders else []:
             # arcs into tasks of orders <= o (the last order is covered by the makespan row)
-            mask = ci.order_of[pj_arr] <= o
+            mask = compiled.order_of[pj_arr] <= o
             cols_d = [x[mask]]
             vals_d = [t_x[mask]]
             for z, t_z, w in det:
@@ -197,24 +197,26 @@ def flow_lp_value(
                 cols_d += [z[mask], early]
                 vals_d += [t_z[mask], np.ones(len(early))]
             b.add_row(
-                np.concatenate(cols_d), np.concatenate(vals_d), -np.inf, float(ci.deadline[o])
+                np.concatenate(cols_d), np.concatenate(vals_d), -np.inf, float(compiled.deadline[o])
             )
     for j in range(m):
         cj = np.concatenate(cover[j])
         b.add_row(cj, np.ones(len(cj)), 1.0, 1.0)
     if aware:
-        for c in range(ci.n_chargers):
+        for c in range(compiled.n_chargers):
             cn = int(cnode[c])
             tail = float((lt[cn, pick] + tt).min())
-            cap = float(ci.capacity[c])
+            cap = float(compiled.capacity[c])
             wc = np.concatenate(w_at[c])
             b.add_row(np.append(wc, T), np.append(np.ones(len(wc)), -cap), -np.inf, -cap * tail)
     return b.solve(seconds)
 
 
-def flow_lp_bound(ci: CompiledInstance, variant: Variant, seconds: float | None = None) -> int:
+def flow_lp_bound(
+    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
+) -> int:
     """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing in ``seconds``)."""
-    value = flow_lp_value(ci, variant, seconds)
+    value = flow_lp_value(compiled, variant, seconds)
     if value is None:
         return 0
     return int(np.ceil(value - 1e-6 * max(1.0, abs(value))))

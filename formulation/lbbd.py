@@ -97,19 +97,21 @@ class Evaluated:
     assign: tuple[int, ...]
     plans: list[RobotPlan]
 
-    def schedule(self, ci: CompiledInstance) -> Schedule:
-        return Schedule([RobotSchedule(p.robot, p.events(ci)) for p in self.plans])
+    def schedule(self, compiled: CompiledInstance) -> Schedule:
+        return Schedule([RobotSchedule(p.robot, p.events(compiled)) for p in self.plans])
 
 
 class Evaluator:
     """Turns an assignment into a capacity- and Eq 17-feasible schedule with the DP."""
 
-    def __init__(self, ci: CompiledInstance, variant: Variant) -> None:
-        self.ci, self.variant = ci, variant
-        self.dp = RobotDP(ci, variant)
+    def __init__(self, compiled: CompiledInstance, variant: Variant) -> None:
+        self.compiled, self.variant = compiled, variant
+        self.dp = RobotDP(compiled, variant)
 
     def tasks_of(self, assign: np.ndarray) -> list[list[int]]:
-        return [[int(j) for j in np.flatnonzero(assign == r)] for r in range(self.ci.n_robots)]
+        return [
+            [int(j) for j in np.flatnonzero(assign == r)] for r in range(self.compiled.n_robots)
+        ]
 
     def relaxed_ends(self, assign: np.ndarray) -> list[int | None]:
         """Each robot's DP end with capacity and Eq 17 relaxed (None: infeasible)."""
@@ -117,16 +119,16 @@ class Evaluator:
 
     def evaluate(self, assign: np.ndarray, limit: int | None = None) -> Evaluated | None:
         """A feasible schedule of ``assign`` (robots booked in order of first charge), or None."""
-        ci = self.ci
+        compiled = self.compiled
         tasks = self.tasks_of(assign)
         free = [self.dp.solve(r, ts, limit=limit) for r, ts in enumerate(tasks)]
         if any(p is None for p in free):
             return None
         order = sorted(
-            range(ci.n_robots),
+            range(compiled.n_robots),
             key=lambda r: min((c.start for c in free[r].charges), default=1 << 60),  # type: ignore[union-attr]
         )
-        plans: list[RobotPlan | None] = [None] * ci.n_robots
+        plans: list[RobotPlan | None] = [None] * compiled.n_robots
         release: list[list[int]] = [[0] * len(ts) for ts in tasks]
         books: dict[int, list[tuple[int, int]]] = {}
         for r in order:
@@ -134,10 +136,10 @@ class Evaluator:
             if plan is None:
                 return None
             plans[r] = plan
-            for c, s, e in plan.bookings(ci):
+            for c, s, e in plan.bookings(compiled):
                 books.setdefault(c, []).append((s, e))
         done = [p for p in plans if p is not None]
-        if ci.ordered_orders and not self._repair_sequence(done, tasks, release, limit):
+        if compiled.ordered_orders and not self._repair_sequence(done, tasks, release, limit):
             return None
         makespan = max((p.end for p in done), default=0)
         if limit is not None and makespan >= limit:
@@ -149,7 +151,7 @@ class Evaluator:
         out: dict[int, tuple[int, int, int]] = {}
         for p in plans:
             for k, (j, s) in enumerate(zip(p.tasks, p.starts, strict=True)):
-                m, end = int(self.ci.order_of[j]), s + int(self.ci.task_time[j])
+                m, end = int(self.compiled.order_of[j]), s + int(self.compiled.task_time[j])
                 if m not in out or end > out[m][0]:
                     out[m] = (end, p.robot, k)
         return out
@@ -162,9 +164,9 @@ class Evaluator:
         limit: int | None,
     ) -> bool:
         """Eq 17 by delays: the latest task of an early order is released later (wait repair)."""
-        ci = self.ci
+        compiled = self.compiled
         by_robot = {p.robot: i for i, p in enumerate(plans)}
-        for _ in range(4 * ci.n_orders + 4):
+        for _ in range(4 * compiled.n_orders + 4):
             comp = self._completions(plans)
             orders = sorted(comp)
             bad = next(
@@ -176,16 +178,16 @@ class Evaluator:
             prev = comp[orders[orders.index(bad) - 1]][0]
             best: tuple[int, int, RobotPlan, list[int]] | None = None
             for p in plans:
-                ks = [k for k, j in enumerate(p.tasks) if int(ci.order_of[j]) == bad]
+                ks = [k for k, j in enumerate(p.tasks) if int(compiled.order_of[j]) == bad]
                 if not ks:
                     continue
                 k = ks[-1]
                 rel = list(release[p.robot])
-                rel[k] = max(rel[k], prev - int(ci.task_time[p.tasks[k]]))
+                rel[k] = max(rel[k], prev - int(compiled.task_time[p.tasks[k]]))
                 books: dict[int, list[tuple[int, int]]] = {}
                 for q in plans:
                     if q.robot != p.robot:
-                        for c, s, e in q.bookings(ci):
+                        for c, s, e in q.bookings(compiled):
                             books.setdefault(c, []).append((s, e))
                 new = self.dp.solve(
                     p.robot, tasks[p.robot], bookings=books, release=rel, limit=limit
@@ -202,7 +204,7 @@ class Evaluator:
 
 # ============================================================================ subproblem
 def fixed_assignment_model(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     assign: np.ndarray,
     lower: int,
@@ -217,34 +219,34 @@ def fixed_assignment_model(
     """
     md = cp_model.CpModel()
     h = upper
-    net, tnet = ci.leg_net(), ci.task_net()
+    net, tnet = compiled.leg_net(), compiled.task_net()
     aware = variant.aware
     v: dict[str, Any] = {"start": {}, "choice": {}, "cs": {}, "q": {}}
-    ivs: dict[int, list[Any]] = {c: [] for c in range(ci.n_chargers)}
+    ivs: dict[int, list[Any]] = {c: [] for c in range(compiled.n_chargers)}
     ends = []
-    for r in range(ci.n_robots):
+    for r in range(compiled.n_robots):
         seq = [int(j) for j in np.flatnonzero(assign == r)]
-        emax = int(ci.e_max[r])
+        emax = int(compiled.e_max[r])
         prev_t: Any = 0
-        prev_e: Any = int(ci.e0[r])
-        node = int(ci.start_node[r])
+        prev_e: Any = int(compiled.e0[r])
+        node = int(compiled.start_node[r])
         for j in seq:
-            pick = int(ci.pick_node[j])
-            due = min(h, int(ci.deadline[ci.order_of[j]]))
-            start = md.new_int_var(0, max(due - int(ci.task_time[j]), -1), f"s{j}")
+            pick = int(compiled.pick_node[j])
+            due = min(h, int(compiled.deadline[compiled.order_of[j]]))
+            start = md.new_int_var(0, max(due - int(compiled.task_time[j]), -1), f"s{j}")
             v["start"][j] = start
             direct = md.new_bool_var(f"d{j}")
             choices = [direct]
-            md.add(start >= prev_t + int(ci.leg_time[node, pick])).only_enforce_if(direct)
+            md.add(start >= prev_t + int(compiled.leg_time[node, pick])).only_enforce_if(direct)
             e_in: Any = md.new_int_var(0, emax, f"ein{j}") if aware else None
             if aware:
                 md.add(e_in == prev_e - int(net[node, pick])).only_enforce_if(direct)
-                for c in range(ci.n_chargers):
+                for c in range(compiled.n_chargers):
                     on = md.new_bool_var(f"c{j},{c}")
                     choices.append(on)
-                    cn, rate = int(ci.charger_node[c]), int(ci.charge_rate[c])
+                    cn, rate = int(compiled.charger_node[c]), int(compiled.charge_rate[c])
                     q = md.new_int_var(0, emax, f"q{j},{c}")
-                    dmax = ci.charge_time(c, emax)
+                    dmax = compiled.charge_time(c, emax)
                     dur = md.new_int_var(0, dmax, f"dur{j},{c}")
                     cs = md.new_int_var(0, h, f"cs{j},{c}")
                     ce = md.new_int_var(0, h + dmax, f"ce{j},{c}")
@@ -256,29 +258,30 @@ def fixed_assignment_model(
                         md.add(arr + q <= emax).only_enforce_if(on)
                     md.add(rate * dur >= q).only_enforce_if(on)
                     md.add(rate * dur <= q + rate - 1).only_enforce_if(on)
-                    md.add(cs >= prev_t + int(ci.leg_time[node, cn])).only_enforce_if(on)
-                    md.add(start >= ce + int(ci.leg_time[cn, pick])).only_enforce_if(on)
+                    md.add(cs >= prev_t + int(compiled.leg_time[node, cn])).only_enforce_if(on)
+                    md.add(start >= ce + int(compiled.leg_time[cn, pick])).only_enforce_if(on)
                     md.add(e_in == arr + q - int(net[cn, pick])).only_enforce_if(on)
                     ivs[c].append(md.new_optional_interval_var(cs, dur, ce, on, f"i{j},{c}"))
                     v["choice"][j, c], v["cs"][j, c], v["q"][j, c] = on, cs, q
-                md.add(e_in - int(tnet[j]) >= int(ci.reserve[j]))
+                md.add(e_in - int(tnet[j]) >= int(compiled.reserve[j]))
             md.add_exactly_one(choices)
             v["choice"][j, -1] = direct
-            end = start + int(ci.task_time[j])
+            end = start + int(compiled.task_time[j])
             ends.append(end)
             prev_t = end
             prev_e = (e_in - int(tnet[j])) if aware else 0
-            node = int(ci.drop_node[j])
+            node = int(compiled.drop_node[j])
     for c, lst in ivs.items():
-        if len(lst) > int(ci.capacity[c]):
-            md.add_cumulative(lst, [1] * len(lst), int(ci.capacity[c]))
-    if ci.ordered_orders:
-        orders = [m for m in range(ci.n_orders) if len(ci.tasks_of_order(m))]
+        if len(lst) > int(compiled.capacity[c]):
+            md.add_cumulative(lst, [1] * len(lst), int(compiled.capacity[c]))
+    if compiled.ordered_orders:
+        orders = [m for m in range(compiled.n_orders) if len(compiled.tasks_of_order(m))]
         comp = {}
         for m in orders:
             comp[m] = md.new_int_var(0, h, f"comp{m}")
             md.add_max_equality(
-                comp[m], [v["start"][j] + int(ci.task_time[j]) for j in ci.tasks_of_order(m)]
+                comp[m],
+                [v["start"][j] + int(compiled.task_time[j]) for j in compiled.tasks_of_order(m)],
             )
         for a, b in zip(orders, orders[1:], strict=False):
             md.add(comp[b] >= comp[a])
@@ -290,15 +293,15 @@ def fixed_assignment_model(
 
 
 def _read_plans(
-    ci: CompiledInstance, assign: np.ndarray, solver: cp_model.CpSolver, v: dict[str, Any]
+    compiled: CompiledInstance, assign: np.ndarray, solver: cp_model.CpSolver, v: dict[str, Any]
 ) -> list[RobotPlan]:
     plans = []
-    for r in range(ci.n_robots):
+    for r in range(compiled.n_robots):
         seq = [int(j) for j in np.flatnonzero(assign == r)]
         starts, charges = [], []
         for j in seq:
             starts.append(int(solver.value(v["start"][j])))
-            for c in range(ci.n_chargers):
+            for c in range(compiled.n_chargers):
                 on = v["choice"].get((j, c))
                 if on is not None and solver.value(on):
                     charges.append(
@@ -306,13 +309,15 @@ def _read_plans(
                             j, c, int(solver.value(v["cs"][j, c])), int(solver.value(v["q"][j, c]))
                         )
                     )
-        end = max((s + int(ci.task_time[j]) for s, j in zip(starts, seq, strict=True)), default=0)
+        end = max(
+            (s + int(compiled.task_time[j]) for s, j in zip(starts, seq, strict=True)), default=0
+        )
         plans.append(RobotPlan(r, tuple(seq), end, tuple(starts), tuple(charges)))
     return plans
 
 
 def solve_fixed_assignment(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     assign: np.ndarray,
     lower: int,
@@ -325,13 +330,13 @@ def solve_fixed_assignment(
     ``status``: ``optimal`` (value = its optimum), ``infeasible`` (no schedule below
     ``upper``), ``unknown`` (stopped; ``bound`` is what it proved).
     """
-    md, v = fixed_assignment_model(ci, variant, assign, lower, upper)
+    md, v = fixed_assignment_model(compiled, variant, assign, lower, upper)
     if hint is not None:
         for p in hint.plans:
             charged = {ch.task: ch for ch in p.charges}
             for j, s in zip(p.tasks, p.starts, strict=True):
                 md.add_hint(v["start"][j], s)
-                for c in range(ci.n_chargers):
+                for c in range(compiled.n_chargers):
                     if (j, c) in v["choice"]:
                         md.add_hint(v["choice"][j, c], j in charged and charged[j].charger == c)
     solver = cp_model.CpSolver()
@@ -341,7 +346,7 @@ def solve_fixed_assignment(
     if status == cp_model.INFEASIBLE:
         return "infeasible", None, upper, None
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        plans = _read_plans(ci, assign, solver, v)
+        plans = _read_plans(compiled, assign, solver, v)
         ev = Evaluated(int(solver.objective_value), tuple(int(a) for a in assign), plans)
         bound = int(round(solver.best_objective_bound))
         return ("optimal" if status == cp_model.OPTIMAL else "unknown"), ev.makespan, bound, ev
@@ -362,9 +367,9 @@ def lns(
     Stops at ``deadline``, at ``floor`` (a lower bound), or after ``max(2000, 300 M)`` moves
     without a new incumbent.
     """
-    ci = ev.ci
+    compiled = ev.compiled
     best = start
-    n_r, m = ci.n_robots, ci.n_tasks
+    n_r, m = compiled.n_robots, compiled.n_tasks
     if n_r < 2 or m == 0:
         return best
     cur = np.array(start.assign, dtype=np.int64)
@@ -429,9 +434,9 @@ def _perturb(
 ) -> tuple[np.ndarray, list[int] | None]:
     """Three random relocations (kept whatever they cost, if every robot stays feasible)."""
     cand = cur.copy()
-    n_r = ev.ci.n_robots
+    n_r = ev.compiled.n_robots
     for _ in range(3):
-        j = int(rng.integers(ev.ci.n_tasks))
+        j = int(rng.integers(ev.compiled.n_tasks))
         cand[j] = int(rng.integers(n_r))
     new_ends = []
     for r in range(n_r):
@@ -445,7 +450,7 @@ def _perturb(
 # ============================================================================ master
 @dataclass
 class _Master:
-    ci: CompiledInstance
+    compiled: CompiledInstance
     variant: Variant
     model: cp_model.CpModel = field(default_factory=cp_model.CpModel)
     x: dict[tuple[int, int], Any] = field(default_factory=dict)
@@ -453,60 +458,62 @@ class _Master:
     cuts: int = 0
 
     def build(self, lower: int, upper: int, eligible: np.ndarray) -> None:
-        ci, md = self.ci, self.model
+        compiled, md = self.compiled, self.model
         self.t_var = md.new_int_var(lower, max(lower, upper), "T")
-        for r in range(ci.n_robots):
-            for j in range(ci.n_tasks):
+        for r in range(compiled.n_robots):
+            for j in range(compiled.n_tasks):
                 self.x[r, j] = md.new_bool_var(f"x{r},{j}")
                 if not eligible[r, j]:
                     md.add(self.x[r, j] == 0)
-        for j in range(ci.n_tasks):
-            md.add_exactly_one(self.x[r, j] for r in range(ci.n_robots))
+        for j in range(compiled.n_tasks):
+            md.add_exactly_one(self.x[r, j] for r in range(compiled.n_robots))
         self._work_rows()
         self._symmetry()
         md.minimize(self.t_var)
 
     def _work_rows(self) -> None:
         """Per robot and order prefix: tasks + cheapest incoming legs (+ forced charging)."""
-        ci, md, v = self.ci, self.model, self.variant
-        orders = sorted(set(int(o) for o in ci.order_of))
-        rho = int(ci.charge_rate.max()) if ci.n_chargers else 1
-        for r in range(ci.n_robots):
-            cost = ci.task_time + min_setup(ci, v, r)
-            busy = sum(int(cost[j]) * self.x[r, j] for j in range(ci.n_tasks))
-            if v.aware and ci.n_chargers:
-                drain = ci.task_net() + min_setup_drain(ci, v, r)
-                need = sum(int(drain[j]) * self.x[r, j] for j in range(ci.n_tasks))
+        compiled, md, v = self.compiled, self.model, self.variant
+        orders = sorted(set(int(o) for o in compiled.order_of))
+        rho = int(compiled.charge_rate.max()) if compiled.n_chargers else 1
+        for r in range(compiled.n_robots):
+            cost = compiled.task_time + min_setup(compiled, v, r)
+            busy = sum(int(cost[j]) * self.x[r, j] for j in range(compiled.n_tasks))
+            if v.aware and compiled.n_chargers:
+                drain = compiled.task_net() + min_setup_drain(compiled, v, r)
+                need = sum(int(drain[j]) * self.x[r, j] for j in range(compiled.n_tasks))
                 # charging time >= (drain - e0) / rho: T * rho >= busy * rho + need - e0
-                md.add(rho * self.t_var >= rho * busy + need - int(ci.e0[r]))
+                md.add(rho * self.t_var >= rho * busy + need - int(compiled.e0[r]))
             else:
                 md.add(self.t_var >= busy)
             for o in orders[:-1]:
-                prefix = [j for j in range(ci.n_tasks) if ci.order_of[j] <= o]
-                md.add(sum(int(cost[j]) * self.x[r, j] for j in prefix) <= int(ci.deadline[o]))
+                prefix = [j for j in range(compiled.n_tasks) if compiled.order_of[j] <= o]
+                md.add(
+                    sum(int(cost[j]) * self.x[r, j] for j in prefix) <= int(compiled.deadline[o])
+                )
 
     def _symmetry(self) -> None:
-        ci = self.ci
+        compiled = self.compiled
         groups: dict[tuple[int, int, int], list[int]] = {}
-        for r in range(ci.n_robots):
-            groups.setdefault((int(ci.start_node[r]), int(ci.e0[r]), int(ci.e_max[r])), []).append(
-                r
-            )
+        for r in range(compiled.n_robots):
+            groups.setdefault(
+                (int(compiled.start_node[r]), int(compiled.e0[r]), int(compiled.e_max[r])), []
+            ).append(r)
         for g in groups.values():
             for r, nxt in zip(g, g[1:], strict=False):
-                for j in range(ci.n_tasks):
+                for j in range(compiled.n_tasks):
                     self.model.add(self.x[nxt, j] <= sum(self.x[r, i] for i in range(j)))
 
     def cut(self, r: int, tasks: list[int], value: int, exact_set: bool = False) -> None:
         """``T >= value`` when r gets ``tasks`` (exactly ``tasks`` with ``exact_set``)."""
         lits = [self.x[r, j] for j in tasks]
         if exact_set:
-            lits += [~self.x[r, j] for j in range(self.ci.n_tasks) if j not in set(tasks)]
+            lits += [~self.x[r, j] for j in range(self.compiled.n_tasks) if j not in set(tasks)]
         self.model.add(self.t_var >= value).only_enforce_if(lits)
         self.cuts += 1
 
     def nogood(self, assign: np.ndarray, value: int) -> None:
-        lits = [self.x[int(assign[j]), j] for j in range(self.ci.n_tasks)]
+        lits = [self.x[int(assign[j]), j] for j in range(self.compiled.n_tasks)]
         self.model.add(self.t_var >= value).only_enforce_if(lits)
         self.cuts += 1
 
@@ -517,7 +524,7 @@ def _strengthen(dp: RobotDP, r: int, tasks: list[int], above: int) -> tuple[list
     value = dp.bound(r, keep)
     if value is None:
         value = 1 << 40
-    for j in sorted(tasks, key=lambda t: int(dp.ci.task_time[t])):
+    for j in sorted(tasks, key=lambda t: int(dp.compiled.task_time[t])):
         trial = [t for t in keep if t != j]
         got = dp.bound(r, trial)
         got = (1 << 40) if got is None else got
@@ -528,15 +535,15 @@ def _strengthen(dp: RobotDP, r: int, tasks: list[int], above: int) -> tuple[list
 
 # ============================================================================ solve
 def _start(
-    ci: CompiledInstance, variant: Variant, ev: Evaluator, options: SolveOptions
+    compiled: CompiledInstance, variant: Variant, ev: Evaluator, options: SolveOptions
 ) -> Evaluated | None:
     """The best of the warm start's assignment and the greedy one, evaluated by the DP."""
     cands = []
     if options.warm_start is not None and options.warm_start.schedule is not None:
-        a = np.array(options.warm_start.schedule.assignment(ci.n_tasks), dtype=np.int64)
+        a = np.array(options.warm_start.schedule.assignment(compiled.n_tasks), dtype=np.int64)
         if (a >= 0).all():
             cands.append(a)
-    cands.append(greedy_assignment(ci, energy_aware=variant.aware))
+    cands.append(greedy_assignment(compiled, energy_aware=variant.aware))
     best = None
     for a in cands:
         got = ev.evaluate(a)
@@ -546,18 +553,20 @@ def _start(
 
 
 def _polish(
-    ci: CompiledInstance, variant: Variant, best: Evaluated, bound: int, seconds: float
+    compiled: CompiledInstance, variant: Variant, best: Evaluated, bound: int, seconds: float
 ) -> Evaluated:
     """The incumbent's assignment solved exactly (charging times and slots) by CP-SAT."""
     if seconds <= 0.05:
         return best
     assign = np.array(best.assign, dtype=np.int64)
-    _, _, _, got = solve_fixed_assignment(ci, variant, assign, bound, best.makespan, seconds, best)
+    _, _, _, got = solve_fixed_assignment(
+        compiled, variant, assign, bound, best.makespan, seconds, best
+    )
     return got if got is not None and got.makespan < best.makespan else best
 
 
 def _column_bound(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     best: Evaluated,
     bound: int,
@@ -567,7 +576,7 @@ def _column_bound(
     """The bisection column-generation bound, seeded with the incumbent's routes."""
     from formulation.colgen import ColumnBound
 
-    cb = ColumnBound(ci, variant)
+    cb = ColumnBound(compiled, variant)
     for p in best.plans:
         cb.add_route(p.robot, list(p.tasks))
     value = cb.bound(bound, best.makespan, seconds)
@@ -576,7 +585,7 @@ def _column_bound(
 
 
 def _monolithic(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     best: Evaluated,
     bound: int,
@@ -594,20 +603,24 @@ def _monolithic(
     seconds = deadline - time.perf_counter()
     if seconds < 1.0:
         return bound, best
-    warm = Result("lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(ci))
-    res = cpsat.solve(ci, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
+    warm = Result(
+        "lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(compiled)
+    )
+    res = cpsat.solve(compiled, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
     stats["cpsat_phase"] = {"status": res.status, "objective": res.objective, "bound": res.bound}
     if res.bound is not None:
         bound = max(bound, int(res.bound))
     if res.objective is not None and res.schedule is not None and res.objective < best.makespan:
-        plans = _plans_of(ci, res.schedule)
+        plans = _plans_of(compiled, res.schedule)
         if plans is not None:
-            best = Evaluated(int(res.objective), tuple(res.schedule.assignment(ci.n_tasks)), plans)
+            best = Evaluated(
+                int(res.objective), tuple(res.schedule.assignment(compiled.n_tasks)), plans
+            )
             stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     return bound, best
 
 
-def _plans_of(ci: CompiledInstance, schedule: Schedule) -> list[RobotPlan] | None:
+def _plans_of(compiled: CompiledInstance, schedule: Schedule) -> list[RobotPlan] | None:
     """Robot plans (tasks, starts, charges) read from a schedule with <= 1 charge per task."""
     plans = []
     for rs in sorted(schedule.robots, key=lambda r: r.robot):
@@ -631,8 +644,8 @@ def _plans_of(ci: CompiledInstance, schedule: Schedule) -> list[RobotPlan] | Non
     return plans
 
 
-def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
-    """Solve ``ci`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
+def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
+    """Solve ``compiled`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
     t0 = time.perf_counter()
     variant = options.variant
     if variant.sequence != "fixed":
@@ -645,17 +658,19 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     deadline = t0 + limit
     rng = np.random.default_rng(options.seed)
     stats: dict[str, Any] = {"iterations": 0, "subproblems": 0, "incumbents": []}
-    ev = Evaluator(ci, variant)
-    best = _start(ci, variant, ev, options)
+    ev = Evaluator(compiled, variant)
+    best = _start(compiled, variant, ev, options)
     if best is not None:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
-    root = lower_bound(ci, variant)
-    if arc_count(ci, variant) > LP_MAX_ARCS:  # not in lower_bound: give it a share of the time
+    root = lower_bound(compiled, variant)
+    if (
+        arc_count(compiled, variant) > LP_MAX_ARCS
+    ):  # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
-        root = max(root, flow_lp_bound(ci, variant, LP_SHARE * limit))
+        root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * limit))
     use_partition = bool(options.params.get("partition", True))
-    part = partition_bound(ci, variant) if use_partition and ci.n_tasks <= 12 else None
+    part = partition_bound(compiled, variant) if use_partition and compiled.n_tasks <= 12 else None
     root = max(root, part or 0)
     stats["root_bound"] = root
     bound = root
@@ -663,7 +678,11 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
         best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng, bound)
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
         best = _polish(
-            ci, variant, best, bound, min(POLISH_SHARE * limit, deadline - time.perf_counter())
+            compiled,
+            variant,
+            best,
+            bound,
+            min(POLISH_SHARE * limit, deadline - time.perf_counter()),
         )
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     if (
@@ -671,16 +690,18 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
         and best.makespan > bound
         and (variant.charging == "full" or not variant.aware)
     ):
-        bound = max(bound, _column_bound(ci, variant, best, bound, COLGEN_SHARE * limit, stats))
-    mono = RobotDP(ci, variant, monotone=True)
-    horizon = best.makespan if best is not None else int(ci.deadline.max(initial=0)) + 1
-    eligible = np.ones((ci.n_robots, ci.n_tasks), dtype=bool)
-    for r in range(ci.n_robots):
-        for j in range(ci.n_tasks):
+        bound = max(
+            bound, _column_bound(compiled, variant, best, bound, COLGEN_SHARE * limit, stats)
+        )
+    mono = RobotDP(compiled, variant, monotone=True)
+    horizon = best.makespan if best is not None else int(compiled.deadline.max(initial=0)) + 1
+    eligible = np.ones((compiled.n_robots, compiled.n_tasks), dtype=bool)
+    for r in range(compiled.n_robots):
+        for j in range(compiled.n_tasks):
             value = mono.bound(r, [j])
             eligible[r, j] = value is not None and (best is None or value < best.makespan)
-    master = _Master(ci, variant)
-    if best is not None and ci.n_tasks > MASTER_MAX_TASKS:
+    master = _Master(compiled, variant)
+    if best is not None and compiled.n_tasks > MASTER_MAX_TASKS:
         # the master does not move the bound at this size in a minute: search instead
         while time.perf_counter() < deadline - 0.5 and best.makespan > bound:
             got = lns(ev, best, deadline - 0.5, rng, bound)
@@ -692,15 +713,17 @@ def solve(ci: CompiledInstance, options: SolveOptions) -> Result:
     elif best is None or bound < best.makespan:
         master.build(bound, horizon - 1 if best is not None else horizon, eligible)
         loop_end = t0 + MASTER_UNTIL * limit
-        bound, best = _loop(ci, variant, master, ev, mono, best, bound, loop_end, stats, t0)
+        bound, best = _loop(compiled, variant, master, ev, mono, best, bound, loop_end, stats, t0)
         if best is not None and bound < best.makespan and not stats.get("master_infeasible"):
-            bound, best = _monolithic(ci, variant, best, bound, deadline - SAFETY_S, stats, t0)
+            bound, best = _monolithic(
+                compiled, variant, best, bound, deadline - SAFETY_S, stats, t0
+            )
     stats["cuts"] = master.cuts
-    return _result(ci, variant, best, bound, stats, t0)
+    return _result(compiled, variant, best, bound, stats, t0)
 
 
 def _loop(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     master: _Master,
     ev: Evaluator,
@@ -724,7 +747,7 @@ def _loop(
         if status == cp_model.INFEASIBLE:
             # no assignment below the incumbent: it is optimal (with none: no schedule exists)
             stats["master_infeasible"] = True
-            return (upper if upper is not None else ci.horizon() + 1), best
+            return (upper if upper is not None else compiled.horizon() + 1), best
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             return bound, best
         if status == cp_model.OPTIMAL:
@@ -734,12 +757,12 @@ def _loop(
         t_m = int(round(solver.objective_value))
         assign = np.array(
             [
-                next(r for r in range(ci.n_robots) if solver.value(master.x[r, j]))
-                for j in range(ci.n_tasks)
+                next(r for r in range(compiled.n_robots) if solver.value(master.x[r, j]))
+                for j in range(compiled.n_tasks)
             ],
             dtype=np.int64,
         )
-        if _dp_cuts(ci, master, ev, mono, assign, t_m):
+        if _dp_cuts(compiled, master, ev, mono, assign, t_m):
             continue
         got = ev.evaluate(assign, limit=upper)
         if got is not None and (best is None or got.makespan < best.makespan):
@@ -748,12 +771,12 @@ def _loop(
             master.model.add(master.t_var <= got.makespan - 1)
             if bound >= got.makespan:
                 return got.makespan, best
-        upper = best.makespan if best is not None else int(ci.horizon()) + 1
+        upper = best.makespan if best is not None else int(compiled.horizon()) + 1
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
         status_s, value, sub_bound, sched = solve_fixed_assignment(
-            ci, variant, assign, t_m, upper, left, hint=got
+            compiled, variant, assign, t_m, upper, left, hint=got
         )
         stats["subproblems"] += 1
         if sched is not None and (best is None or sched.makespan < best.makespan):
@@ -772,7 +795,7 @@ def _loop(
 
 
 def _dp_cuts(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     master: _Master,
     ev: Evaluator,
     mono: RobotDP,
@@ -798,7 +821,7 @@ def _dp_cuts(
 
 
 def _result(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     variant: Variant,
     best: Evaluated | None,
     bound: int,
@@ -809,8 +832,8 @@ def _result(
     if best is None:
         status = "infeasible" if stats.get("master_infeasible") else "time_limit"
         return Result("lbbd", variant, status, bound=bound, runtime_s=runtime, stats=stats)
-    schedule = best.schedule(ci)
-    report = verify(schedule, ci, variant)
+    schedule = best.schedule(compiled)
+    report = verify(schedule, compiled, variant)
     if not report.ok:  # never expected: the DP and the subproblem follow the verifier's rules
         raise SolverError(
             "lbbd built a schedule that fails verify: " + "; ".join(report.errors[:3])

@@ -46,13 +46,17 @@ def _summary(res: Result) -> dict[str, Any]:
     }
 
 
-def solve_variant(ci: CompiledInstance, variant: Variant, time_limit: float) -> dict[str, Any]:
+def solve_variant(
+    compiled: CompiledInstance, variant: Variant, time_limit: float
+) -> dict[str, Any]:
     """Both models on one variant; the proven optimum (or None) and each model's summary."""
     entry: dict[str, Any] = {"time_limit_s": time_limit}
     proven: dict[str, int] = {}
     for name, model in SOLVERS.items():
-        res = model(ci, SolveOptions(variant=variant, time_limit=time_limit, seed=0, workers=1))
-        check_result(res, ci, name)
+        res = model(
+            compiled, SolveOptions(variant=variant, time_limit=time_limit, seed=0, workers=1)
+        )
+        check_result(res, compiled, name)
         entry[name] = _summary(res)
         if res.status == "optimal" and res.objective is not None:
             proven[name] = res.objective
@@ -60,7 +64,7 @@ def solve_variant(ci: CompiledInstance, variant: Variant, time_limit: float) -> 
             proven.setdefault("infeasible", -1)
     values = {v for k, v in proven.items() if k != "infeasible"}
     if len(values) > 1 or (values and "infeasible" in proven):
-        raise DisagreementError(f"{ci.name} {variant.label()}: {entry}")
+        raise DisagreementError(f"{compiled.name} {variant.label()}: {entry}")
     entry["optimum"] = values.pop() if values else None
     entry["infeasible"] = "infeasible" in proven and not entry["optimum"]
     bounds = [entry[n]["bound"] for n in SOLVERS if entry[n]["bound"] is not None]
@@ -103,16 +107,20 @@ def optima(
         "instances": {},
     }
     for path in files:
-        ci = load_compiled(path)
-        record: dict[str, Any] = {"file": str(path), "digest": ci.digest(), "variants": {}}
+        compiled = load_compiled(path)
+        record: dict[str, Any] = {"file": str(path), "digest": compiled.digest(), "variants": {}}
         old = (previous or {}).get("instances", {}).get(path.stem, {})
         for label, variant in VARIANTS.items():
             t0 = time.perf_counter()
-            kept = old.get("variants", {}).get(label) if old.get("digest") == ci.digest() else None
+            kept = (
+                old.get("variants", {}).get(label)
+                if old.get("digest") == compiled.digest()
+                else None
+            )
             if kept is not None and (kept["optimum"] is not None or kept.get("infeasible")):
                 record["variants"][label] = kept
             else:
-                record["variants"][label] = solve_variant(ci, variant, time_limit)
+                record["variants"][label] = solve_variant(compiled, variant, time_limit)
             if log:
                 e = record["variants"][label]
                 print(

@@ -6,7 +6,7 @@ Decisions (SPEC sections 5 and 8):
 * **Evaluation** goes through the batch decoder only (:func:`easdst.decoder.batch.evaluate`),
   one call per population. Infeasible candidates get its graded penalty (larger than any
   feasible makespan), so the search can rank them; only feasible results are ever reported.
-  The best candidate is decoded once more by the reference decoder to build the schedule, and
+  The best candidate is decoded once more by the plain decoder to build the schedule, and
   the two decoders must agree on its makespan.
 * **Iterations**: one iteration is one evaluation of the whole population; the initial
   population is iteration 1. ``evaluations`` counts decoded candidates (APSO's elitist learning
@@ -409,8 +409,8 @@ def build_result(
     reason: str,
     t0: float,
 ) -> Result:
-    """Decode the incumbent with the reference decoder and wrap it (SPEC section 6)."""
-    from easdst.decoder import plan_execution, reference, to_result
+    """Decode the incumbent with the plain decoder and wrap it (SPEC section 6)."""
+    from easdst.decoder import plain, plan_execution, to_result
     from easdst.decoder.results import NO_SOLUTION
 
     variant: Variant = options.variant
@@ -447,7 +447,7 @@ def build_result(
             iterations=ctx.iteration,
             evaluations=ctx.evaluations,
         )
-    decoded = reference.decode(
+    decoded = plain.decode(
         compiled,
         best.assign,
         best.priority,
@@ -459,7 +459,7 @@ def build_result(
         from easdst.errors import ScheduleBug
 
         raise ScheduleBug(
-            f"{solver}: batch decoder says makespan {best.makespan}, reference decoder "
+            f"{solver}: batch decoder says makespan {best.makespan}, plain decoder "
             f"{decoded.makespan} ({decoded.reason})"
         )
     execution = plan_execution(

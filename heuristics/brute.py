@@ -28,7 +28,7 @@ import numpy as np
 from easdst.compiled import CompiledInstance
 from easdst.decoder import plan_execution, to_result
 from easdst.decoder.batch import evaluate
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
 from easdst.result import Result

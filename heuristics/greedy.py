@@ -1,7 +1,7 @@
 """The registry entry ``greedy``: greedy dispatch (:mod:`easdst.decoder.greedy`) as a solver.
 
 The assignment of :func:`easdst.decoder.greedy.greedy_assignment` is decoded once more by
-:func:`easdst.decoder.reference.decode` (which also checks deadlines and the order sequence) and
+:func:`easdst.decoder.plain.decode` (which also checks deadlines and the order sequence) and
 returned through :func:`easdst.decoder.to_result`. EA or EU (``options.variant.energy``): for
 EU the plan is energy-blind; it is then executed with the reactive rule
 (:func:`easdst.decoder.execute_eu`). The schedule is in global order, with full charges, so it
@@ -15,7 +15,7 @@ import time
 from easdst.compiled import CompiledInstance
 from easdst.decoder import plan_execution, to_result
 from easdst.decoder.greedy import greedy_assignment
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.options import SolveOptions
 from easdst.result import Result
 

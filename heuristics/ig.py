@@ -75,7 +75,7 @@ import numpy as np
 from numba import njit
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder import plan_execution, reference, to_result
+from easdst.decoder import plain, plan_execution, to_result
 from easdst.decoder.batch import Workspace, decode_one, instance_arrays
 from easdst.decoder.charging_dp import RobotDP, RobotPlan, robot_events
 from easdst.decoder.greedy import greedy_assignment
@@ -236,19 +236,19 @@ class Search:
 
     def __init__(
         self,
-        ci: CompiledInstance,
+        compiled: CompiledInstance,
         flags: tuple[bool, float, bool, bool],
         free: bool,
         scorer: DpScorer | None = None,
     ):
-        self.ci = ci
+        self.compiled = compiled
         self.scorer = scorer
         self.best_plans: list[RobotPlan] | None = None
-        self.inst = instance_arrays(ci)
+        self.inst = instance_arrays(compiled)
         self.flags = flags
         self.free = free
-        m, n = ci.n_tasks, ci.n_robots
-        self.work = Workspace(ci).arrays()[:10]
+        m, n = compiled.n_tasks, compiled.n_robots
+        self.work = Workspace(compiled).arrays()[:10]
         # the decoder's per-position records (rows: end, energy, charger, begin, leave): the
         # scratch ones the decoder writes, and the current solution's
         self.rec = np.zeros((5, max(m, 1)), dtype=np.int64)
@@ -258,9 +258,9 @@ class Search:
         self.best_assign = self.assign.copy()
         self.best_order = self.order.copy()
         # related-task ruin: tasks sorted by leg time between pick points
-        pick = ci.pick_node
+        pick = compiled.pick_node
         self.near = np.ascontiguousarray(
-            np.argsort(ci.leg_time[pick][:, pick], axis=1, kind="stable"), dtype=np.int64
+            np.argsort(compiled.leg_time[pick][:, pick], axis=1, kind="stable"), dtype=np.int64
         )
         # scalars: [cur_pen, cur_sec, best_pen, best_sec, temperature]
         self.score = np.zeros(5, dtype=np.float64)
@@ -345,9 +345,9 @@ class DpScorer:
     most twice per order. The score is the better of this schedule and the decoder's.
     """
 
-    def __init__(self, ci: CompiledInstance, variant: Variant, wait_repair: bool) -> None:
-        self.ci = ci
-        self.dp = RobotDP(ci, variant)
+    def __init__(self, compiled: CompiledInstance, variant: Variant, wait_repair: bool) -> None:
+        self.compiled = compiled
+        self.dp = RobotDP(compiled, variant)
         self.wait_repair = wait_repair
         self.calls = 0
 
@@ -363,21 +363,21 @@ class DpScorer:
 
     def plans(self, assign: np.ndarray, order: np.ndarray) -> list[RobotPlan] | None:
         """A feasible schedule as one DP plan per robot, or None."""
-        ci = self.ci
-        seqs: list[list[int]] = [[] for _ in range(ci.n_robots)]
+        compiled = self.compiled
+        seqs: list[list[int]] = [[] for _ in range(compiled.n_robots)]
         for o in order:
             if assign[o] >= 0:
                 seqs[int(assign[o])].append(int(o))
         release: list[list[int]] = [[0] * len(q) for q in seqs]
-        plans: list[RobotPlan | None] = [None] * ci.n_robots
-        for r in sorted(range(ci.n_robots), key=lambda r: -len(seqs[r])):
+        plans: list[RobotPlan | None] = [None] * compiled.n_robots
+        for r in sorted(range(compiled.n_robots), key=lambda r: -len(seqs[r])):
             plans[r] = self._solve(r, seqs[r], plans, release[r])
             if plans[r] is None:
                 return None
         for _ in range(3):
             if not self._improve(seqs, plans, release):
                 break
-        if ci.ordered_orders and not self._sequence(seqs, plans, release):
+        if compiled.ordered_orders and not self._sequence(seqs, plans, release):
             return None
         return plans  # type: ignore[return-value]
 
@@ -386,7 +386,7 @@ class DpScorer:
         for r, plan in enumerate(plans):
             if plan is None or r == skip:
                 continue
-            for c, start, end in plan.bookings(self.ci):
+            for c, start, end in plan.bookings(self.compiled):
                 out.setdefault(c, []).append((start, end))
         return out
 
@@ -405,12 +405,12 @@ class DpScorer:
 
     def _sequence(self, seqs: list[list[int]], plans: list, release: list[list[int]]) -> bool:
         """Eq 17 by release times (wait repair); False when it cannot be met."""
-        ci = self.ci
-        for _ in range(2 * max(ci.n_orders, 1)):
+        compiled = self.compiled
+        for _ in range(2 * max(compiled.n_orders, 1)):
             end_of: dict[int, tuple[int, int, int]] = {}  # order -> (completion, robot, pos)
             for r, plan in enumerate(plans):
                 for k, (task, start) in enumerate(zip(plan.tasks, plan.starts, strict=True)):
-                    m, end = int(ci.order_of[task]), start + int(ci.task_time[task])
+                    m, end = int(compiled.order_of[task]), start + int(compiled.task_time[task])
                     if m not in end_of or end > end_of[m][0]:
                         end_of[m] = (end, r, k)
             late = None
@@ -427,7 +427,7 @@ class DpScorer:
             m, floor = late
             _, r, k = end_of[m]
             task = plans[r].tasks[k]
-            release[r][k] = floor - int(ci.task_time[task])
+            release[r][k] = floor - int(compiled.task_time[task])
             plan = self._solve(r, seqs[r], plans, release[r])
             if plan is None:
                 return False
@@ -481,11 +481,11 @@ def _result(
     counts: tuple[int, int],
     t0: float,
 ) -> Result:
-    """Decode the best solution with the reference decoder and wrap it (SPEC section 6)."""
+    """Decode the best solution with the plain decoder and wrap it (SPEC section 6)."""
     aware, safety, wait_repair, partial = flags
     priority = np.empty(len(order), dtype=np.float64)
     priority[order] = np.arange(len(order), dtype=np.float64)
-    decoded = reference.decode(
+    decoded = plain.decode(
         compiled,
         assign,
         priority if options.variant.sequence == "free" else None,
@@ -495,10 +495,10 @@ def _result(
         partial=partial,
     )
     best = history.best[-1] if history.best else None
-    # the reference decoder must agree; under partial it may only do better (it also tries
-    # full charges, reference decoder docstring)
+    # the plain decoder must agree; under partial it may only do better (it also tries
+    # full charges, plain decoder docstring)
     if best is not None and (decoded.penalty > best or (not partial and decoded.penalty != best)):
-        raise ScheduleBug(f"ig: search scored {best}, reference decoder gives {decoded.penalty}")
+        raise ScheduleBug(f"ig: search scored {best}, plain decoder gives {decoded.penalty}")
     free = options.variant.sequence == "free"
     stats["assignment"] = assign.tolist()
     if free:

@@ -41,15 +41,17 @@ def bound_cmd(
     from formulation.bounds import LP_MAX_ARCS, Bound, arc_count, best_bound, bound_ladder
 
     t0 = time.perf_counter()
-    ci = load_compiled(file)
+    compiled = load_compiled(file)
     variant = _variant(sequence, charging, energy)
-    lp = time_limit is None or arc_count(ci, variant) <= 4 * LP_MAX_ARCS * max(time_limit, 0.1)
-    rungs = bound_ladder(ci, variant, lp=lp, partition=time_limit is None or time_limit >= 5)
+    lp = time_limit is None or arc_count(compiled, variant) <= 4 * LP_MAX_ARCS * max(
+        time_limit, 0.1
+    )
+    rungs = bound_ladder(compiled, variant, lp=lp, partition=time_limit is None or time_limit >= 5)
     skipped = [] if lp else ["flow-lp"]
     if variant.aware and eu_seconds > 0:
         eu = _variant(sequence, "full", "unaware")
         t1 = time.perf_counter()
-        res = solve(ci, "cpsat", eu, time_limit=eu_seconds)
+        res = solve(compiled, "cpsat", eu, time_limit=eu_seconds)
         value = None if res.status == "infeasible" else res.bound
         rungs.append(
             Bound(
@@ -67,14 +69,14 @@ def bound_cmd(
                 file=str(solution),
                 fix="pass the same --sequence/--charging/--energy as the solution",
             )
-        check_result(known, ci)
+        check_result(known, compiled)
         where = str(solution)
     else:
-        known = solve(ci, "greedy", variant)
+        known = solve(compiled, "greedy", variant)
         where = "greedy"
     best = best_bound(rungs)
     table = Table(
-        title=f"bounds of {ci.name} ({variant.label()}, N = {ci.n_robots}, M = {ci.n_tasks})"
+        title=f"bounds of {compiled.name} ({variant.label()}, N = {compiled.n_robots}, M = {compiled.n_tasks})"
     )
     for col in ("bound", "ds", "s", "time s", "assumes"):
         table.add_column(col, no_wrap=col != "assumes")

@@ -1,9 +1,9 @@
 """The batch decoder: a whole population's makespan, feasibility and penalty in one call.
 
-The algorithm of :mod:`easdst.decoder.reference` (SPEC section 5, Algorithm 2, Eq 5-13, the
+The algorithm of :mod:`easdst.decoder.plain` (SPEC section 5, Algorithm 2, Eq 5-13, the
 charger-slot rule, and the ``wait_repair`` and ``partial`` options), compiled with Numba
 (``@njit``, serial: heuristics parallelise over runs, not inside a call). It builds no events; a
-property test checks that it agrees exactly with the reference on makespan, feasibility and
+property test checks that it agrees exactly with the plain decoder on makespan, feasibility and
 penalty, EA and EU, fixed order and random keys, with and without each option. Keep the two in
 step: any rule changed in one must change in the other.
 
@@ -77,7 +77,7 @@ def evaluate(
     wait_repair
         Delay an order's last task instead of rejecting an out-of-sequence completion.
     partial
-        Partial charging: charge what the coming tasks need (reference decoder docstring).
+        Partial charging: charge what the coming tasks need (plain decoder docstring).
     """
     pop = common.check_population(compiled, assign)
     n_particles, n_tasks = pop.shape
@@ -125,9 +125,9 @@ class Workspace:
     per-position records, written for every decoded position.
     """
 
-    def __init__(self, ci: CompiledInstance) -> None:
-        n, m = ci.n_robots, ci.n_tasks
-        c, k = max(ci.n_chargers, 1), max(ci.n_orders, 1)
+    def __init__(self, compiled: CompiledInstance) -> None:
+        n, m = compiled.n_robots, compiled.n_tasks
+        c, k = max(compiled.n_chargers, 1), max(compiled.n_orders, 1)
         self.node = np.zeros(n, dtype=np.int64)
         self.time = np.zeros(n, dtype=np.int64)
         self.energy = np.zeros(n, dtype=np.int64)
@@ -167,32 +167,32 @@ class Workspace:
 _ARRAYS: weakref.WeakKeyDictionary[CompiledInstance, tuple[Any, ...]] = weakref.WeakKeyDictionary()
 
 
-def instance_arrays(ci: CompiledInstance) -> tuple[Any, ...]:
+def instance_arrays(compiled: CompiledInstance) -> tuple[Any, ...]:
     """The instance's arrays as one tuple the kernel takes (cached per instance)."""
-    cached = _ARRAYS.get(ci)
+    cached = _ARRAYS.get(compiled)
     if cached is None:
         cached = (
-            ci.start_node,
-            ci.pick_node,
-            ci.drop_node,
-            ci.charger_node,
-            ci.leg_time,
-            np.ascontiguousarray(ci.leg_net()),
-            ci.task_time,
-            np.ascontiguousarray(ci.task_net()),
-            ci.reserve,
-            ci.charge_rate,
-            ci.capacity,
-            ci.e_max,
-            ci.e0,
-            ci.order_of,
-            ci.deadline,
-            bool(ci.ordered_orders),
-            common.penalty_base(ci),
-            common.previous_order_with_tasks(ci.order_of, ci.n_orders),
-            np.bincount(ci.order_of, minlength=max(ci.n_orders, 1)).astype(np.int64),
+            compiled.start_node,
+            compiled.pick_node,
+            compiled.drop_node,
+            compiled.charger_node,
+            compiled.leg_time,
+            np.ascontiguousarray(compiled.leg_net()),
+            compiled.task_time,
+            np.ascontiguousarray(compiled.task_net()),
+            compiled.reserve,
+            compiled.charge_rate,
+            compiled.capacity,
+            compiled.e_max,
+            compiled.e0,
+            compiled.order_of,
+            compiled.deadline,
+            bool(compiled.ordered_orders),
+            common.penalty_base(compiled),
+            common.previous_order_with_tasks(compiled.order_of, compiled.n_orders),
+            np.bincount(compiled.order_of, minlength=max(compiled.n_orders, 1)).astype(np.int64),
         )
-        _ARRAYS[ci] = cached
+        _ARRAYS[compiled] = cached
     return cached
 
 
@@ -526,7 +526,7 @@ def _evaluate(
         )
         if partial and energy_aware:
             # partial charging keeps the better of the lookahead rule and full charges
-            # (reference decoder docstring: the lookahead alone is sometimes longer)
+            # (plain decoder docstring: the lookahead alone is sometimes longer)
             m2, p2, r2, _ = decode_one(
                 pop[s],
                 order[s],

@@ -410,34 +410,36 @@ class RobotPlan:
     starts: tuple[int, ...]
     charges: tuple[Charge, ...] = field(default_factory=tuple)
 
-    def bookings(self, ci: CompiledInstance) -> list[tuple[int, int, int]]:
+    def bookings(self, compiled: CompiledInstance) -> list[tuple[int, int, int]]:
         """``(charger, start, end)`` of each charge that takes a slot (non-zero duration)."""
         out = []
         for ch in self.charges:
-            d = ci.charge_time(ch.charger, ch.amount)
+            d = compiled.charge_time(ch.charger, ch.amount)
             if d > 0:
                 out.append((ch.charger, ch.start, ch.start + d))
         return out
 
-    def events(self, ci: CompiledInstance) -> list[Event]:
+    def events(self, compiled: CompiledInstance) -> list[Event]:
         """The contiguous SPEC section 6 events of this plan (see :func:`robot_events`)."""
-        return robot_events(ci, self)
+        return robot_events(compiled, self)
 
 
-def robot_events(ci: CompiledInstance, plan: RobotPlan) -> list[Event]:
+def robot_events(compiled: CompiledInstance, plan: RobotPlan) -> list[Event]:
     """The robot's events: it leaves as soon as its previous event ends and waits on arrival.
 
     A leg from a node to itself is skipped; a charge lasts exactly ``ceil(amount / rate)``.
     """
     charge_of = {ch.task: ch for ch in plan.charges}
     events: list[Event] = []
-    t, e, pos = 0, int(ci.e0[plan.robot]), int(ci.start_node[plan.robot])
+    t, e, pos = 0, int(compiled.e0[plan.robot]), int(compiled.start_node[plan.robot])
 
     def go(target: int, until: int) -> None:
         nonlocal t, e, pos
         if target != pos:
-            after = e - int(ci.leg_energy[pos, target]) + int(ci.leg_harvest[pos, target])
-            end = t + int(ci.leg_time[pos, target])
+            after = (
+                e - int(compiled.leg_energy[pos, target]) + int(compiled.leg_harvest[pos, target])
+            )
+            end = t + int(compiled.leg_time[pos, target])
             events.append(Event("travel", t, end, e, after, pos, target))
             t, e, pos = end, after, target
         if until > t:
@@ -447,15 +449,15 @@ def robot_events(ci: CompiledInstance, plan: RobotPlan) -> list[Event]:
     for task, begin in zip(plan.tasks, plan.starts, strict=True):
         ch = charge_of.get(task)
         if ch is not None:
-            node = int(ci.charger_node[ch.charger])
+            node = int(compiled.charger_node[ch.charger])
             go(node, ch.start)
-            end = t + ci.charge_time(ch.charger, ch.amount)
+            end = t + compiled.charge_time(ch.charger, ch.amount)
             events.append(Event("charge", t, end, e, e + ch.amount, node, node, None, ch.charger))
             t, e = end, e + ch.amount
-        pick, drop = int(ci.pick_node[task]), int(ci.drop_node[task])
+        pick, drop = int(compiled.pick_node[task]), int(compiled.drop_node[task])
         go(pick, begin)
-        end = t + int(ci.task_time[task])
-        after = e - int(ci.task_energy[task]) + int(ci.task_harvest[task])
+        end = t + int(compiled.task_time[task])
+        after = e - int(compiled.task_energy[task]) + int(compiled.task_harvest[task])
         events.append(Event("task", t, end, e, after, pick, drop, task))
         t, e, pos = end, after, drop
     return events
@@ -474,7 +476,7 @@ class RobotDP:
 
     Parameters
     ----------
-    ci
+    compiled
         The compiled instance.
     variant
         Its ``charging`` and ``energy`` pick the mode; the order of tasks is the caller's.
@@ -483,59 +485,59 @@ class RobotDP:
     """
 
     def __init__(
-        self, ci: CompiledInstance, variant: Variant | None = None, monotone: bool = False
+        self, compiled: CompiledInstance, variant: Variant | None = None, monotone: bool = False
     ) -> None:
         variant = variant or Variant()
-        self.ci, self.variant, self.monotone = ci, variant, monotone
+        self.compiled, self.variant, self.monotone = compiled, variant, monotone
         if not variant.aware:
             self.mode = MODE_UNAWARE
         else:
             self.mode = MODE_FULL if variant.charging == "full" else MODE_PARTIAL
-        self.pick = np.ascontiguousarray(ci.pick_node, dtype=np.int64)
-        self.drop = np.ascontiguousarray(ci.drop_node, dtype=np.int64)
-        self.ttime = np.ascontiguousarray(ci.task_time, dtype=np.int64)
-        self.tnet = np.ascontiguousarray(ci.task_net(), dtype=np.int64)
-        self.reserve = np.ascontiguousarray(ci.reserve, dtype=np.int64)
-        self.due = np.ascontiguousarray(ci.deadline[ci.order_of], dtype=np.int64)
-        leg_time, leg_net = ci.leg_time.astype(np.int64), ci.leg_net().astype(np.int64)
-        ch_node = ci.charger_node.astype(np.int64)
-        ch_rate = ci.charge_rate.astype(np.int64)
+        self.pick = np.ascontiguousarray(compiled.pick_node, dtype=np.int64)
+        self.drop = np.ascontiguousarray(compiled.drop_node, dtype=np.int64)
+        self.ttime = np.ascontiguousarray(compiled.task_time, dtype=np.int64)
+        self.tnet = np.ascontiguousarray(compiled.task_net(), dtype=np.int64)
+        self.reserve = np.ascontiguousarray(compiled.reserve, dtype=np.int64)
+        self.due = np.ascontiguousarray(compiled.deadline[compiled.order_of], dtype=np.int64)
+        leg_time, leg_net = compiled.leg_time.astype(np.int64), compiled.leg_net().astype(np.int64)
+        ch_node = compiled.charger_node.astype(np.int64)
+        ch_rate = compiled.charge_rate.astype(np.int64)
         if monotone:
-            leg_time, leg_net, ch_node, ch_rate = self._relaxed_data(ci, leg_time, leg_net)
+            leg_time, leg_net, ch_node, ch_rate = self._relaxed_data(compiled, leg_time, leg_net)
         self.leg_time = np.ascontiguousarray(leg_time)
         self.leg_net = np.ascontiguousarray(leg_net)
         self.ch_node = np.ascontiguousarray(ch_node)
         self.ch_rate = np.ascontiguousarray(ch_rate)
         self.ch_cap = np.ascontiguousarray(
-            ci.capacity.astype(np.int64) if not monotone else np.full(len(ch_node), 1 << 30),
+            compiled.capacity.astype(np.int64) if not monotone else np.full(len(ch_node), 1 << 30),
             dtype=np.int64,
         )
-        self.rate_max = float(ci.charge_rate.max()) if ci.n_chargers else 1.0
+        self.rate_max = float(compiled.charge_rate.max()) if compiled.n_chargers else 1.0
         self._empty = np.zeros(0, dtype=np.int64)
         self._no_book_ptr = np.zeros(len(self.ch_node) + 1, dtype=np.int64)
 
     @staticmethod
     def _relaxed_data(
-        ci: CompiledInstance, leg_time: np.ndarray, leg_net: np.ndarray
+        compiled: CompiledInstance, leg_time: np.ndarray, leg_net: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Closed legs (task edges included) plus one virtual charger node at the end."""
         lt, ln = leg_time.copy(), leg_net.copy()
-        tn = ci.task_net()
-        for j in range(ci.n_tasks):
-            p, d = int(ci.pick_node[j]), int(ci.drop_node[j])
-            lt[p, d] = min(lt[p, d], int(ci.task_time[j]))
+        tn = compiled.task_net()
+        for j in range(compiled.n_tasks):
+            p, d = int(compiled.pick_node[j]), int(compiled.drop_node[j])
+            lt[p, d] = min(lt[p, d], int(compiled.task_time[j]))
             ln[p, d] = min(ln[p, d], int(tn[j]))
         lt, ln = _closure(lt), _closure(ln)
-        if ci.n_chargers == 0:
+        if compiled.n_chargers == 0:
             return lt, ln, np.zeros(0, np.int64), np.zeros(0, np.int64)
         n = lt.shape[0]
-        cn = ci.charger_node
+        cn = compiled.charger_node
         big_t = np.zeros((n + 1, n + 1), dtype=np.int64)
         big_n = np.zeros((n + 1, n + 1), dtype=np.int64)
         big_t[:n, :n], big_n[:n, :n] = lt, ln
         big_t[:n, n], big_t[n, :n] = lt[:, cn].min(axis=1), lt[cn, :].min(axis=0)
         big_n[:n, n], big_n[n, :n] = ln[:, cn].min(axis=1), ln[cn, :].min(axis=0)
-        rate = np.array([int(ci.charge_rate.max())], dtype=np.int64)
+        rate = np.array([int(compiled.charge_rate.max())], dtype=np.int64)
         return big_t, big_n, np.array([n], dtype=np.int64), rate
 
     # ------------------------------------------------------------------ helpers
@@ -604,12 +606,12 @@ class RobotDP:
             raise ValueError("release needs one entry per task of the sequence")
         bs, be, bp = self._bookings(bookings)
         out = np.zeros((len(seq), 4), dtype=np.int64)
-        ci = self.ci
+        compiled = self.compiled
         end = _dp(
             seq,
-            int(ci.start_node[robot]),
-            int(ci.e0[robot]),
-            int(ci.e_max[robot]),
+            int(compiled.start_node[robot]),
+            int(compiled.e0[robot]),
+            int(compiled.e_max[robot]),
             self.leg_time,
             self.leg_net,
             self.pick,
@@ -656,8 +658,12 @@ class RobotDP:
         value holds for every superset of ``tasks`` as well.
         """
         seq = self._seq(tasks)
-        ci = self.ci
-        start, e0, emax = int(ci.start_node[robot]), int(ci.e0[robot]), int(ci.e_max[robot])
+        compiled = self.compiled
+        start, e0, emax = (
+            int(compiled.start_node[robot]),
+            int(compiled.e0[robot]),
+            int(compiled.e_max[robot]),
+        )
         if self.mode != MODE_PARTIAL:
             out = np.zeros((len(seq), 4), dtype=np.int64)
             end = _dp(
@@ -708,7 +714,7 @@ class RobotDP:
 
 
 def robot_dp(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     robot: int,
     tasks: Sequence[int],
     variant: Variant | None = None,
@@ -716,4 +722,4 @@ def robot_dp(
     release: Sequence[int] | None = None,
 ) -> RobotPlan | None:
     """One-shot :meth:`RobotDP.solve` (build a :class:`RobotDP` to call it many times)."""
-    return RobotDP(ci, variant).solve(robot, tasks, bookings=bookings, release=release)
+    return RobotDP(compiled, variant).solve(robot, tasks, bookings=bookings, release=release)

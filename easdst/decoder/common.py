@@ -1,4 +1,4 @@
-"""What the reference and the batch decoder share: particle checks, task order, penalty rule.
+"""What the plain and the batch decoder share: particle checks, task order, penalty rule.
 
 SPEC section 5. Both decoders must agree exactly (a property test checks it), so every rule
 that both apply is written once here:
@@ -24,7 +24,7 @@ import numpy as np
 from easdst.compiled import CompiledInstance
 from easdst.errors import EasdstError
 
-#: Reason codes of the batch decoder; the reference decoder gives the text.
+#: Reason codes of the batch decoder; the plain decoder gives the text.
 REASONS: dict[int, str | None] = {
     0: None,
     1: "no reachable charger",

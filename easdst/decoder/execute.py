@@ -22,7 +22,7 @@ import numpy as np
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder import common
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.result import Event, Execution, RobotSchedule, Schedule
 
 REACTIVE_THRESHOLD = 0.10
@@ -36,15 +36,23 @@ class Actuals:
     """
 
     def __init__(self, compiled: CompiledInstance) -> None:
-        self.ci = compiled
+        self.compiled = compiled
 
     def travel(self, robot: int, a: int, b: int) -> tuple[int, int, int]:
-        ci = self.ci
-        return int(ci.leg_time[a, b]), int(ci.leg_energy[a, b]), int(ci.leg_harvest[a, b])
+        compiled = self.compiled
+        return (
+            int(compiled.leg_time[a, b]),
+            int(compiled.leg_energy[a, b]),
+            int(compiled.leg_harvest[a, b]),
+        )
 
     def task(self, robot: int, o: int) -> tuple[int, int, int]:
-        ci = self.ci
-        return int(ci.task_time[o]), int(ci.task_energy[o]), int(ci.task_harvest[o])
+        compiled = self.compiled
+        return (
+            int(compiled.task_time[o]),
+            int(compiled.task_energy[o]),
+            int(compiled.task_harvest[o]),
+        )
 
 
 @dataclass
@@ -131,14 +139,13 @@ def run_reactive(
     threshold: float = REACTIVE_THRESHOLD,
 ) -> Executed:
     """Execute each robot's task sequence with the reactive charging rule."""
-    ci = compiled
-    n = ci.n_robots
-    node = [int(ci.start_node[r]) for r in range(n)]
+    n = compiled.n_robots
+    node = [int(compiled.start_node[r]) for r in range(n)]
     clock = [0] * n
-    energy = [int(ci.e0[r]) for r in range(n)]
+    energy = [int(compiled.e0[r]) for r in range(n)]
     events: list[list[Event]] = [[] for _ in range(n)]
     position = [0] * n
-    free_at = [[0] * int(k) for k in ci.capacity]
+    free_at = [[0] * int(k) for k in compiled.capacity]
     failed: list[int] = []
     charges = 0
     while True:
@@ -149,13 +156,13 @@ def run_reactive(
         o = sequences[r][position[r]]
         position[r] += 1
         step: list[Event] = []
-        if energy[r] < threshold * float(ci.e_max[r]) and ci.n_chargers:
-            step += _reactive_charge(ci, actuals, r, node[r], clock[r], energy[r], free_at)
+        if energy[r] < threshold * float(compiled.e_max[r]) and compiled.n_chargers:
+            step += _reactive_charge(compiled, actuals, r, node[r], clock[r], energy[r], free_at)
             charges += 1
         here, time, level = node[r], clock[r], energy[r]
         if step:
             here, time, level = int(step[-1].to_node), step[-1].end, step[-1].energy_after  # type: ignore[arg-type]
-        step += _drive_and_execute(ci, actuals, r, here, time, level, o)
+        step += _drive_and_execute(compiled, actuals, r, here, time, level, o)
         survived = _until_depleted(step)
         events[r].extend(survived)
         if survived:
@@ -164,7 +171,7 @@ def run_reactive(
         if len(survived) < len(step):
             failed.append(r)
     schedule = Schedule([RobotSchedule(r, events[r]) for r in range(n)])
-    return summarise(ci, schedule, failed, charges)
+    return summarise(compiled, schedule, failed, charges)
 
 
 def travel_event(actuals: Actuals, r: int, a: int, b: int, time: int, energy: int) -> list[Event]:
@@ -176,9 +183,9 @@ def travel_event(actuals: Actuals, r: int, a: int, b: int, time: int, energy: in
 
 
 def _drive_and_execute(
-    ci: CompiledInstance, actuals: Actuals, r: int, node: int, time: int, energy: int, o: int
+    compiled: CompiledInstance, actuals: Actuals, r: int, node: int, time: int, energy: int, o: int
 ) -> list[Event]:
-    pick, drop = int(ci.pick_node[o]), int(ci.drop_node[o])
+    pick, drop = int(compiled.pick_node[o]), int(compiled.drop_node[o])
     step = travel_event(actuals, r, node, pick, time, energy)
     if step:
         time, energy = step[-1].end, step[-1].energy_after
@@ -190,7 +197,7 @@ def _drive_and_execute(
 
 
 def _reactive_charge(
-    ci: CompiledInstance,
+    compiled: CompiledInstance,
     actuals: Actuals,
     r: int,
     node: int,
@@ -199,8 +206,8 @@ def _reactive_charge(
     free_at: list[list[int]],
 ) -> list[Event]:
     """Drive to the nearest charger, wait for the first free slot, charge to full; book it."""
-    c = int(np.argmin(ci.leg_time[node, ci.charger_node]))
-    at = int(ci.charger_node[c])
+    c = int(np.argmin(compiled.leg_time[node, compiled.charger_node]))
+    at = int(compiled.charger_node[c])
     step = travel_event(actuals, r, node, at, time, energy)
     if step:
         time, energy = step[-1].end, step[-1].energy_after
@@ -210,8 +217,8 @@ def _reactive_charge(
     begin = max(time, free_at[c][slot])
     if begin > time:
         step.append(Event("wait", time, begin, energy, energy, at, at, None, c))
-    full = max(int(ci.e_max[r]), energy)
-    end = begin + ci.charge_time(c, full - energy)
+    full = max(int(compiled.e_max[r]), energy)
+    end = begin + compiled.charge_time(c, full - energy)
     step.append(Event("charge", begin, end, energy, full, at, at, None, c))
     free_at[c][slot] = end
     return step

@@ -1,7 +1,7 @@
 """Greedy dispatch: each task, in global order, to the robot that finishes it earliest.
 
 A decoder rule, not a search (so it lives with the decoder, on the ground floor): the decoder of
-SPEC section 5 is stepped task by task (:class:`easdst.decoder.reference.Decoder`); for each task
+SPEC section 5 is stepped task by task (:class:`easdst.decoder.plain.Decoder`); for each task
 in global order every robot is tried (including any charging detour the decoder would insert)
 and the task goes to the robot whose plan ends earliest (ties: the lowest robot index). Robots
 for which the task is infeasible (no reachable charger, infeasible from a full battery) are
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder.reference import Decoder, Plan
+from easdst.decoder.plain import Decoder, Plan
 
 
 def greedy_assignment(

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder.reference import Decoded
+from easdst.decoder.plain import Decoded
 from easdst.result import Execution, History, Result, Variant
 
 #: SPEC section 6: a solver that found no schedule without a proof of infeasibility (every

@@ -7,7 +7,7 @@ import pytest
 
 from easdst.compiled import synthetic
 from easdst.decoder import execute_eu
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.errors import EasdstError
 from easdst.result import Variant
 from easdst.simulate import Noise, execute, replay_plan, simulate

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from easdst.compiled import CompiledInstance, synthetic
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.result import Event, RobotSchedule, Schedule, Variant
 from easdst.verify import RULES, verify
 

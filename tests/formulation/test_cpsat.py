@@ -8,7 +8,7 @@ from ortools.sat.python import cp_model
 
 from easdst.compiled import CompiledInstance, synthetic
 from easdst.decoder import to_result
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.errors import SolverError
 from easdst.result import Result, Variant
 from easdst.solvers import solve

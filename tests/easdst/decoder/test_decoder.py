@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from easdst.compiled import synthetic
 from easdst.decoder import execute_eu, to_result
 from easdst.decoder.batch import evaluate
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.decoder.results import NO_SOLUTION
 from easdst.errors import EasdstError
 from easdst.result import Variant

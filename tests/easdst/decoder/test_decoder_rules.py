@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from easdst.compiled import synthetic
 from easdst.decoder import common
 from easdst.decoder.batch import evaluate
-from easdst.decoder.reference import decode
+from easdst.decoder.plain import decode
 from easdst.result import Variant
 from easdst.verify import verify
 

@@ -7,7 +7,7 @@ import pytest
 
 from easdst.compiled import synthetic
 from easdst.decoder.greedy import greedy_assignment
-from easdst.decoder.reference import Decoder, Plan, decode
+from easdst.decoder.plain import Decoder, Plan, decode
 from easdst.decoder.results import NO_SOLUTION
 from easdst.result import Variant
 from easdst.solvers import solve

@@ -1,4 +1,4 @@
-"""The reference decoder: a particle to a schedule, in plain Python, as Algorithm 2 reads.
+"""The plain decoder: a particle to a schedule, in plain Python, as Algorithm 2 reads.
 
 SPEC section 5, Eq 5-13 of the source. A particle gives the robot of each task (Fig 4); with
 random keys (``priority``) the tasks are taken by increasing key (``sequence=free``), else in
@@ -150,7 +150,7 @@ class Decoder:
         partial: bool = False,
         future: list[list[int]] | None = None,
     ) -> None:
-        self.ci = compiled
+        self.compiled = compiled
         self.energy_aware = energy_aware
         self.safety_factor = float(safety_factor)
         self.wait_repair = wait_repair and compiled.ordered_orders
@@ -169,14 +169,14 @@ class Decoder:
 
     # ------------------------------------------------------------------ rules
     def _need(self, o: int) -> float:
-        return common.reserve_need(int(self.ci.reserve[o]), self.safety_factor)
+        return common.reserve_need(int(self.compiled.reserve[o]), self.safety_factor)
 
     def _covers_reserve(self, energy_after_task: int, o: int) -> bool:
         """Eq 6 / Eq 16: the battery after task o covers its (scaled) reserve."""
         return float(energy_after_task) >= self._need(o)
 
     def _energy_after(self, energy: int, node: int, o: int) -> int:
-        pick = int(self.ci.pick_node[o])
+        pick = int(self.compiled.pick_node[o])
         return energy - int(self.net_leg[node, pick]) - int(self.net_task[o])
 
     def plan(self, r: int, o: int) -> Plan | str:
@@ -191,32 +191,32 @@ class Decoder:
     def _charge_target(self, r: int, o: int, at: int, e_arrive: int) -> int:
         """Level to charge to at charger node ``at`` before task o: E_max, or under ``partial``
         the least level that covers the coming tasks a full charge would cover."""
-        e_max = int(self.ci.e_max[r])
+        e_max = int(self.compiled.e_max[r])
         if not self.partial:
             return e_max
         coming = [o]
         if self.future is not None:
             seq = self.future[r]
             coming = seq[seq.index(o) :]
-        ci = self.ci
+        compiled = self.compiled
         level, used, node = 0, 0, at
         for j in coming:
-            used += int(self.net_leg[node, int(ci.pick_node[j])]) + int(self.net_task[j])
+            used += int(self.net_leg[node, int(compiled.pick_node[j])]) + int(self.net_task[j])
             if float(e_max - used) < self._need(j):
                 break
             level = max(level, used + common.least_energy_covering(self._need(j)))
-            node = int(ci.drop_node[j])
+            node = int(compiled.drop_node[j])
         return max(level, e_arrive)
 
     def _plan_with_charge(self, state: RobotState, r: int, o: int) -> Plan | str:
         """Eq 7: the charger minimising drive-there + wait + charge + drive-to-pick."""
-        ci = self.ci
-        e_max = int(ci.e_max[r])
-        pick = int(ci.pick_node[o])
+        compiled = self.compiled
+        e_max = int(compiled.e_max[r])
+        pick = int(compiled.pick_node[o])
         best: tuple[int, int, int, int, int] | None = None  # cost, c, begin, e_arrive, target
         reachable = False
-        for c in range(ci.n_chargers):
-            at = int(ci.charger_node[c])
+        for c in range(compiled.n_chargers):
+            at = int(compiled.charger_node[c])
             e_arrive = state.energy - int(self.net_leg[state.node, at])
             if e_arrive < 0:
                 continue
@@ -224,10 +224,12 @@ class Decoder:
             if not self._covers_reserve(self._energy_after(e_max, at, o), o):
                 continue
             target = self._charge_target(r, o, at, e_arrive)
-            duration = ci.charge_time(c, target - e_arrive)
-            arrive = state.time + int(ci.leg_time[state.node, at])
-            begin = common.earliest_start(self.bookings[c], int(ci.capacity[c]), arrive, duration)
-            cost = begin + duration + int(ci.leg_time[at, pick]) - state.time
+            duration = compiled.charge_time(c, target - e_arrive)
+            arrive = state.time + int(compiled.leg_time[state.node, at])
+            begin = common.earliest_start(
+                self.bookings[c], int(compiled.capacity[c]), arrive, duration
+            )
+            cost = begin + duration + int(compiled.leg_time[at, pick]) - state.time
             if best is None or cost < best[0]:
                 best = (cost, c, begin, e_arrive, target)
         if best is None:
@@ -242,37 +244,41 @@ class Decoder:
         self, state: RobotState, c: int, begin: int, e_arrive: int, target: int
     ) -> list[Event]:
         """Drive to charger c, wait for the slot, charge to ``target`` (Eq 8-9)."""
-        at = int(self.ci.charger_node[c])
+        at = int(self.compiled.charger_node[c])
         events = self._drive(state.node, at, state.time, state.energy)
         arrive = events[-1].end if events else state.time
         if begin > arrive:
             events.append(Event("wait", arrive, begin, e_arrive, e_arrive, at, at, None, c))
-        end = begin + self.ci.charge_time(c, target - e_arrive)
+        end = begin + self.compiled.charge_time(c, target - e_arrive)
         events.append(Event("charge", begin, end, e_arrive, target, at, at, None, c))
         return events
 
     def _drive(self, a: int, b: int, time: int, energy: int) -> list[Event]:
         """One travel event a -> b (none when already there)."""
-        ci = self.ci
-        if a == b and ci.leg_time[a, b] == 0 and ci.leg_energy[a, b] == ci.leg_harvest[a, b]:
+        compiled = self.compiled
+        if (
+            a == b
+            and compiled.leg_time[a, b] == 0
+            and compiled.leg_energy[a, b] == compiled.leg_harvest[a, b]
+        ):
             return []
-        after = energy - int(ci.leg_energy[a, b]) + int(ci.leg_harvest[a, b])
-        return [Event("travel", time, time + int(ci.leg_time[a, b]), energy, after, a, b)]
+        after = energy - int(compiled.leg_energy[a, b]) + int(compiled.leg_harvest[a, b])
+        return [Event("travel", time, time + int(compiled.leg_time[a, b]), energy, after, a, b)]
 
     def _drive_and_execute(self, node: int, time: int, energy: int, o: int) -> list[Event]:
         """Drive to task o's pick node, wait if the repair asks, execute it (Eq 10-13)."""
-        ci = self.ci
-        pick, drop = int(ci.pick_node[o]), int(ci.drop_node[o])
+        compiled = self.compiled
+        pick, drop = int(compiled.pick_node[o]), int(compiled.drop_node[o])
         events = self._drive(node, pick, time, energy)
         if events:
             time, energy = events[-1].end, events[-1].energy_after
-        delay = self._sequence_delay(o, time + int(ci.task_time[o]))
+        delay = self._sequence_delay(o, time + int(compiled.task_time[o]))
         if delay > 0:
             events.append(Event("wait", time, time + delay, energy, energy, pick, pick))
             time += delay
-        after = energy - int(ci.task_energy[o]) + int(ci.task_harvest[o])
+        after = energy - int(compiled.task_energy[o]) + int(compiled.task_harvest[o])
         events.append(
-            Event("task", time, time + int(ci.task_time[o]), energy, after, pick, drop, o)
+            Event("task", time, time + int(compiled.task_time[o]), energy, after, pick, drop, o)
         )
         return events
 
@@ -280,7 +286,7 @@ class Decoder:
         """Wait repair (Eq 17): how long the last task of o's order must wait, else 0."""
         if not self.wait_repair:
             return 0
-        m = int(self.ci.order_of[o])
+        m = int(self.compiled.order_of[o])
         prev = int(self.previous[m])
         if self.remaining[m] != 1 or prev < 0 or any(self.remaining[:m]):
             return 0
@@ -294,7 +300,7 @@ class Decoder:
             c, start, end = plan.booking
             self.bookings[c].append((start, end))
         task = plan.events[-1]
-        m = int(self.ci.order_of[task.task])  # type: ignore[index]
+        m = int(self.compiled.order_of[task.task])  # type: ignore[index]
         self.remaining[m] -= 1
         self.completion[m] = max(self.completion[m], task.end)
         state.events.extend(plan.events)
