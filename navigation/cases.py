@@ -15,13 +15,31 @@ Decisions, where the source leaves a gap:
   uncertain; we apply each override to its own scenario only.
 - **Evaluation starts** are the first 10 entries of the study's fixed start lists (``util.py``;
   the 5x5 lists for the small grid).
+- **Table 14** (the grid sizes run with the base cases' budgets, before the grid parameter test
+  of Table 15 chose Table 16's) are the ``t14-*`` scenarios: the grid layouts with the 10x10
+  budgets of Tables 6-9.
+- **Energy-aware variants** (issue 18): ``energy-<name>`` is scenario ``<name>`` with a battery
+  (:data:`ENERGY_BATTERY`: 12 units, 8 at the start, 1 per step) and the energy objective
+  (:class:`navigation.scenario.EnergyReward` defaults). With 8 units a robot reaches a goal up
+  to 8 steps away unaided; from farther starts it must charge near a light on the way.
+- **Three robots** (beyond the study, which stopped at two): ``r3-grid5`` is the 5x5 case
+  with a third goal (0, 4) and a third start list (:data:`SMALL_R3`, chosen by hand: free,
+  distinct from the first two robots' starts and from every goal), Q-learning budget 5000
+  episodes x 100 steps, PPO 50k; ``energy-r3-grid5`` its battery variant.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 
-from navigation.scenario import Cell, RewardParams, Scenario, ScenarioError, TrainParams
+from navigation.scenario import (
+    BatteryParams,
+    Cell,
+    RewardParams,
+    Scenario,
+    ScenarioError,
+    TrainParams,
+)
 
 OBSTACLES: tuple[Cell, ...] = ((3, 3), (5, 7), (8, 4))
 LIGHTS: tuple[Cell, ...] = ((2, 5), (5, 5), (8, 5))
@@ -79,6 +97,22 @@ SMALL_R2: tuple[Cell, ...] = (
     (2, 1),
     (4, 0),
 )
+
+SMALL_R3: tuple[Cell, ...] = (
+    (0, 0),
+    (0, 2),
+    (2, 0),
+    (3, 1),
+    (2, 4),
+    (0, 1),
+    (4, 4),
+    (4, 3),
+    (1, 2),
+    (0, 3),
+)
+THIRD_GOAL_5: Cell = (0, 4)
+#: The battery of the energy-aware variants.
+ENERGY_BATTERY = BatteryParams(capacity=12, initial=8, move_cost=1, harvest_gain=1.0)
 
 #: Table 6 (one robot) and Table 7 (two robots).
 REWARD = {
@@ -139,6 +173,24 @@ def base_case(robots: int, size: int = 10) -> Scenario:
     )
 
 
+def three_robot_case() -> Scenario:
+    """The 5x5 case with a third robot (goal (0, 4), starts :data:`SMALL_R3`)."""
+    two = base_case(2, 5)
+    starts = tuple((a, b, c) for (a, b), c in zip(two.starts, SMALL_R3, strict=True))
+    return replace(
+        two,
+        name="r3-grid5",
+        goals=two.goals + (THIRD_GOAL_5,),
+        starts=starts,
+        train=TrainParams(5000, 100, 50_000),
+    )
+
+
+def energy_variant(scenario: Scenario, battery: BatteryParams = ENERGY_BATTERY) -> Scenario:
+    """``scenario`` with a battery and the energy-aware objective, named ``energy-<name>``."""
+    return replace(scenario, name=f"energy-{scenario.name}", battery=battery, objective="energy")
+
+
 def table10_scenarios() -> dict[str, Scenario]:
     """Every scenario of Table 10, one variable changed per scenario from its base case."""
     out: dict[str, Scenario] = {}
@@ -166,13 +218,38 @@ def table10_scenarios() -> dict[str, Scenario]:
     return out
 
 
+def table14_scenarios() -> dict[str, Scenario]:
+    """The grid-size scenarios with the base cases' budgets (the source's Table 14)."""
+    out = {}
+    for robots in (1, 2):
+        for size in (5, 20):
+            sc = base_case(robots, size)
+            name = f"t14-{sc.name}"
+            out[name] = replace(sc, name=name, train=TRAIN[(10, robots)])
+    return out
+
+
+def all_scenarios() -> dict[str, Scenario]:
+    """Every named scenario: Table 10, Table 14, three robots, and their energy variants."""
+    study = {**table10_scenarios(), **table14_scenarios()}
+    three = three_robot_case()
+    out = {**study, three.name: three}
+    for sc in [*table10_scenarios().values(), three]:
+        variant = energy_variant(sc)
+        out[variant.name] = variant
+    return out
+
+
 #: Which Table of the source each scenario family reproduces.
 FAMILY_TABLE = {
     "base": "Table 11 (multi-robot)",
-    "grid": "Table 17 (grid size)",
+    "t14": "Table 14 (grid size, base-case budgets)",
+    "grid": "Table 17 (grid size, Table 16 budgets)",
     "lights": "Table 18 (light sources)",
     "weight": "Table 19 (reward weight)",
     "range": "Table 20 (EH range)",
+    "r3": "Three robots (beyond the study)",
+    "energy": "Energy-aware reward with a battery (beyond the study)",
 }
 
 
@@ -185,8 +262,13 @@ def family_of(name: str) -> str:
 
 
 def get_scenario(name: str) -> Scenario:
-    """Look a Table 10 scenario up by name, with a one-line error naming the choices."""
-    scenarios = table10_scenarios()
+    """Look a named scenario up (:func:`all_scenarios`), or load a scenario file (``*.json``,
+    :mod:`navigation.scenario_file`); a one-line error names the choices."""
+    if name.endswith(".json"):
+        from navigation.scenario_file import load_scenario
+
+        return load_scenario(name)
+    scenarios = all_scenarios()
     if name not in scenarios:
         raise ScenarioError(
             f"unknown scenario {name!r}", field="scenario", fix="one of " + ", ".join(scenarios)

@@ -9,13 +9,14 @@ maximises exactly this sum, totalled over robots, so every learner's total is ``
 
 Per-run metrics (the study's ``generate_ratio_results`` and test reports): failures and
 successes (a start succeeds when every robot reaches its goal), and over successful starts the
-mean over robots of path length (steps to the goal), reward and harvest.
+mean over robots of path length (steps to the goal), reward and harvest. With a battery a
+robot that runs flat stops (its start fails); ``flat`` counts such robots over all starts.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 from navigation.scenario import Cell, Scenario
 from navigation.world import GridWorld
@@ -35,6 +36,8 @@ class Trial:
     steps: list[int]
     reward: list[float]
     eh: list[float]
+    battery: list[int] = field(default_factory=list)
+    flat: list[bool] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -64,6 +67,8 @@ def _new_trial(world: GridWorld, start) -> Trial:
         steps=[0] * n,
         reward=[0.0] * n,
         eh=[0.0] * n,
+        battery=list(world.battery),
+        flat=[False] * n,
     )
 
 
@@ -75,6 +80,8 @@ def _record(trial: Trial, world: GridWorld, robot: int, action: int) -> None:
     trial.reward[robot] += result.reward
     trial.eh[robot] += result.harvest
     trial.reached[robot] = world.is_done(robot)
+    trial.battery[robot] = result.battery
+    trial.flat[robot] = result.flat
 
 
 def rollout(
@@ -84,11 +91,11 @@ def rollout(
     world = GridWorld(scenario, use_eh)
     trial = _new_trial(world, start)
     for _ in range(scenario.horizon):
-        if world.all_done():
+        if world.all_stopped():
             break
         rankings = policy(world)
         for robot in range(scenario.n_robots):
-            if world.is_done(robot):
+            if world.is_stopped(robot):
                 continue
             ranking = rankings[robot]
             action = next((a for a in ranking if not world.would_collide(robot, a)), ranking[0])
@@ -101,10 +108,10 @@ def replay(scenario: Scenario, use_eh: bool, start: Sequence[Cell], joint_action
     world = GridWorld(scenario, use_eh)
     trial = _new_trial(world, start)
     for actions in joint_actions[: scenario.horizon]:
-        if world.all_done():
+        if world.all_stopped():
             break
         for robot, action in enumerate(actions):
-            if not world.is_done(robot):
+            if not world.is_stopped(robot):
                 _record(trial, world, robot, int(action))
     return trial
 
@@ -125,6 +132,7 @@ def summarise(trials: list[Trial]) -> dict:
         "avg_reward": mean_of("reward"),
         "avg_eh": mean_of("eh"),
         "mean_total_reward": sum(t.total_reward for t in trials) / max(1, len(trials)),
+        "flat": sum(sum(t.flat) for t in trials),
     }
 
 

@@ -1,111 +1,382 @@
 """Exact reference paths: the best cumulative reward within the step limit (SPEC section 11).
 
 The value optimised is exactly what :func:`navigation.evaluate.rollout` accumulates: per
-robot, the sum of its step rewards until it reaches its goal (then it stops, keeps its cell and
-earns nothing more) or until ``horizon`` steps have passed; totalled over robots. Every action
-of the environment is allowed, including the "bumps" (a move out of the grid or into an
-obstacle or a robot leaves the robot in place with its penalty): with EH on, a bump next to a
-light can pay, and the optimum may use it. Robots act in index order inside a step, as in the
-environment, so robot 1 may follow robot 0 into the cell it just left but not the reverse.
+robot, the sum of its step rewards until it stops (reaches its goal, or runs flat with a
+battery; then it keeps its cell and earns nothing more) or until ``horizon`` steps have passed;
+totalled over robots. Every action of the environment is allowed, including the "bumps" (a
+move out of the grid or into an obstacle or a robot leaves the robot in place with its
+penalty): with EH on, a bump next to a light can pay, and the optimum may use it. Robots act in
+index order inside a step, as in the environment, so robot 1 may follow robot 0 into the cell
+it just left but not the reverse.
 
-Three solvers:
+Solvers:
 
-- :func:`optimal_single`: dynamic programming over cell x step (one robot).
-- :func:`optimal_joint_dp`: the same over (cell, cell) x step for two robots; exact and fast
-  (about 10^4 joint states on 10x10), used to cross-check CP-SAT.
-- :func:`optimal_cpsat`: a time-expanded CP-SAT model for two robots (flows of cells per robot,
-  vertex, swap and move-order conflicts; ``num_workers = 1``). Rewards are scaled to integers
-  (``SCALE``) for CP-SAT; every returned path is replayed through the environment, and its
-  replayed (float) reward is what is reported.
+- :func:`joint_dp`: one dynamic programme over (cell, battery level) per robot, jointly for
+  ``n`` robots, times the step (a numba kernel; ``n = 1, 2, 3`` in practice: the state count
+  ``(cells * levels) ** n`` is capped by ``max_states``). It simulates the environment's step
+  rule in :func:`_joint_step`, which the tests check against :class:`navigation.world.GridWorld`
+  and against a separately written numpy DP. :func:`optimal_single` and
+  :func:`optimal_joint_dp` are its one- and two-robot faces.
+- :func:`bounds`: for joint spaces too large to enumerate (three robots with a battery, two
+  robots on 20x20 with a battery): an **upper bound** that sums, per robot, the optimum of that
+  robot alone with an extra "stay" action (a collision with a robot is the only thing another
+  robot can do to it, and a collision leaves it in place with the collision outcome; the other
+  robots only ever remove options), and a **lower bound**, the reward of the robots' separate
+  optimal plans replayed together through the environment. ``lb == ub`` proves optimality.
+- :func:`navigation.optimal_cpsat.optimal_cpsat`: a time-expanded CP-SAT model for two robots
+  (no battery), used to cross-check the DP.
 
 Each returns, per start, the joint action sequence; :func:`optimal_trials` replays them.
 """
 
 from __future__ import annotations
 
-import itertools
 import time
+from dataclasses import dataclass, replace
 
+import numba as nb
 import numpy as np
 
 from navigation.evaluate import Trial, replay
 from navigation.scenario import Cell, Scenario, ScenarioError
-from navigation.world import ACTIONS, DONE, harvest_map, move_outcome, step_reward
+from navigation.world import ACTIONS, charge_map, harvest_map
 
 SCALE = 1_000_000
+#: Largest joint state count the exact DP enumerates (the policy takes one byte per state
+#: and step: 4M states x 50 steps = 200 MB).
+MAX_STATES = 4_000_000
+_MOVED, _OOB, _COLL, _DONE = 0, 1, 2, 3
 
 
-def _cells(scenario: Scenario) -> tuple[list[Cell], dict[Cell, int]]:
+@dataclass(frozen=True)
+class Tables:
+    """The per-cell arrays and constants the numba kernel reads (built once per scenario)."""
+
+    cells: list[Cell]
+    index: dict[Cell, int]
+    target: np.ndarray  # (C, 4): next cell index, -1 out of bounds, -2 obstacle
+    goal: np.ndarray  # (n,) cell index of each robot's goal
+    harvest: np.ndarray  # (C,) the study's harvest at each cell
+    charge: np.ndarray  # (C,) battery units charged at each cell
+    move_reward: np.ndarray  # (4,) moved, out of bounds, collision, done
+    params: np.ndarray  # see _params
+    levels: int
+    initial: int
+
+
+def _params(scenario: Scenario, use_eh: bool) -> np.ndarray:
+    b, e = scenario.battery, scenario.energy
+    return np.array(
+        [
+            1.0 if scenario.objective == "energy" else 0.0,  # 0 objective
+            1.0 if use_eh else 0.0,  # 1 EH in the study reward
+            scenario.reward_weight,  # 2 w
+            1.0 if b is not None else 0.0,  # 3 battery on
+            b.capacity if b else 0.0,  # 4
+            b.move_cost if b else 0.0,  # 5
+            b.penalty_flat if b else 0.0,  # 6
+            e.step_cost,  # 7
+            e.energy_value,  # 8
+            e.reward_done,  # 9
+        ]
+    )
+
+
+def tables(scenario: Scenario, use_eh: bool) -> Tables:
+    """The kernel's view of ``scenario`` (free cells indexed row-major)."""
     cells = scenario.free_cells()
-    return cells, {c: i for i, c in enumerate(cells)}
+    index = {c: i for i, c in enumerate(cells)}
+    target = np.empty((len(cells), 4), dtype=np.int64)
+    for i, (r, c) in enumerate(cells):
+        for a, (dr, dc) in enumerate(ACTIONS):
+            t = (r + dr, c + dc)
+            target[i, a] = -1 if not scenario.inside(t) else index.get(t, -2)
+    p = scenario.reward
+    h, q = harvest_map(scenario), charge_map(scenario)
+    b = scenario.battery
+    return Tables(
+        cells=cells,
+        index=index,
+        target=target,
+        goal=np.array([index[g] for g in scenario.goals], dtype=np.int64),
+        harvest=np.array([h[c] for c in cells], dtype=np.float64),
+        charge=np.array([q[c] for c in cells], dtype=np.int64),
+        move_reward=np.array(
+            [p.penalty_move, p.penalty_invalid_move, p.penalty_collision, p.reward_done]
+        ),
+        params=_params(scenario, use_eh),
+        levels=b.levels if b else 1,
+        initial=b.initial if b else 0,
+    )
 
 
-def _robot_step(scenario, harvest, goal, cell, action, others, use_eh) -> tuple[Cell, float]:
-    nxt, kind = move_outcome(scenario, cell, action, others)
-    if nxt == goal:
-        kind = DONE
-    return nxt, step_reward(scenario, kind, float(harvest[nxt]), use_eh)
+@nb.njit(cache=True)
+def _cell_moves(n, n_cells, n_actions, tgt, goal, has_b):
+    """The cell part of every joint step: per cell tuple ``k`` (base ``n_cells``, robot 0 the
+    most significant digit), flat mask ``m`` (bit ``i``: robot ``i`` is flat) and joint action
+    ``j`` (base ``n_actions``, robot 0 most significant; action 4 = stay as if blocked, only in
+    the relaxation of :func:`bounds`): each robot's next cell and outcome kind (-1: stopped).
+    Robots move in index order against the cells the others hold at that moment, as in
+    ``GridWorld.step``."""
+    n_k = n_cells**n
+    n_m = 2**n if has_b else 1
+    n_j = n_actions**n
+    new_cell = np.zeros((n_k, n_m, n_j, n), np.int16)
+    kind = np.full((n_k, n_m, n_j, n), -1, np.int8)
+    cells = np.empty(n, np.int64)
+    nc = np.empty(n, np.int64)
+    for k in range(n_k):
+        r = k
+        for i in range(n - 1, -1, -1):
+            cells[i] = r % n_cells
+            r //= n_cells
+        for m in range(n_m):
+            for j in range(n_j):
+                for i in range(n):
+                    nc[i] = cells[i]
+                div = n_actions ** (n - 1)
+                for i in range(n):
+                    a = (j // div) % n_actions
+                    div = max(div // n_actions, 1)
+                    c = nc[i]
+                    if c == goal[i] or (m >> i) & 1:
+                        new_cell[k, m, j, i] = c
+                        continue
+                    kd = _MOVED
+                    t = c
+                    if a == 4:
+                        kd = _COLL
+                    else:
+                        t = tgt[c, a]
+                        if t == -1:
+                            t, kd = c, _OOB
+                        elif t == -2:
+                            t, kd = c, _COLL
+                        else:
+                            for q in range(n):
+                                if q != i and nc[q] == t:
+                                    t, kd = c, _COLL
+                                    break
+                    if t == goal[i]:
+                        kd = _DONE
+                    nc[i] = t
+                    new_cell[k, m, j, i] = t
+                    kind[k, m, j, i] = kd
+    return new_cell, kind
 
 
-# ----------------------------------------------------------------------------- one robot (DP)
+@nb.njit(cache=True, inline="always")
+def _transition(k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm):
+    """Next state index and summed reward of joint action ``j`` from cells ``k``, ``levels``
+    (flat mask ``m``): the battery and reward part of the step (mirrors ``GridWorld``)."""
+    n = levels.shape[0]
+    has_b = prm[3] > 0.5
+    cap = int(prm[4])
+    cost = int(prm[5])
+    nk = 0
+    nlc = 0
+    total = 0.0
+    for i in range(n):
+        t = np.int64(new_cell[k, m, j, i])
+        nk = nk * n_cells + t
+        kd = kind[k, m, j, i]
+        lev = levels[i]
+        if kd < 0:
+            nlc = nlc * n_levels + lev
+            continue
+        new = lev
+        flat = False
+        if has_b:
+            new = min(cap, max(0, lev - cost + charge[t]))
+            flat = new == 0 and kd != _DONE
+        if prm[0] > 0.5:
+            r = -prm[7] + prm[8] * (new - lev)
+            if kd == _DONE:
+                r += prm[9]
+        else:
+            r = mr[kd]
+            if prm[1] > 0.5:
+                r = prm[2] * r + (1.0 - prm[2]) * harvest[t]
+        if flat:
+            r += prm[6]
+        total += r
+        nlc = nlc * n_levels + new
+    return nk * n_levels**n + nlc, total
+
+
+@nb.njit(cache=True, inline="always")
+def _status(k, lc, n, n_cells, n_levels, goal, has_b, cells, levels):
+    """Decode state ``(k, lc)`` into ``cells``, ``levels``; return (valid, live, flat mask)."""
+    r = k
+    for i in range(n - 1, -1, -1):
+        cells[i] = r % n_cells
+        r //= n_cells
+    r = lc
+    for i in range(n - 1, -1, -1):
+        levels[i] = r % n_levels
+        r //= n_levels
+    valid = True
+    live = False
+    m = 0
+    for i in range(n):
+        for q in range(i):
+            if cells[q] == cells[i]:
+                valid = False
+        if cells[i] == goal[i]:
+            continue
+        if has_b and levels[i] == 0:
+            m |= 1 << i
+        else:
+            live = True
+    return valid, live, m
+
+
+@nb.njit(cache=True)
+def _backward(
+    n, n_cells, n_levels, n_actions, horizon, new_cell, kind, goal, harvest, charge, mr, prm, policy
+):
+    """Backward induction over (joint state) x step; fills ``policy`` and returns V_0.
+
+    A state is ``k * n_levels**n + lc`` (cell tuple ``k``, level tuple ``lc``); states with
+    two robots on one cell and states where every robot has stopped are worth 0."""
+    n_k = n_cells**n
+    n_lc = n_levels**n
+    n_states = n_k * n_lc
+    n_j = n_actions**n
+    has_b = prm[3] > 0.5
+    value = np.zeros(n_states)
+    new_value = np.zeros(n_states)
+    cells = np.empty(n, np.int64)
+    levels = np.empty(n, np.int64)
+    for t in range(horizon - 1, -1, -1):
+        for k in range(n_k):
+            for lc in range(n_lc):
+                s = k * n_lc + lc
+                valid, live, m = _status(k, lc, n, n_cells, n_levels, goal, has_b, cells, levels)
+                if not (valid and live):
+                    new_value[s] = 0.0
+                    policy[t, s] = 0
+                    continue
+                best = -np.inf
+                best_j = 0
+                for j in range(n_j):
+                    ns, r = _transition(
+                        k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm
+                    )
+                    q = r + value[ns]
+                    if q > best:
+                        best = q
+                        best_j = j
+                new_value[s] = best
+                policy[t, s] = best_j
+        value, new_value = new_value, value
+    return value
+
+
+@nb.njit(cache=True)
+def _forward(
+    s,
+    horizon,
+    n,
+    n_cells,
+    n_levels,
+    n_actions,
+    new_cell,
+    kind,
+    goal,
+    harvest,
+    charge,
+    mr,
+    prm,
+    policy,
+):
+    """The optimal joint actions from state ``s`` (one entry per step until all stop)."""
+    n_lc = n_levels**n
+    has_b = prm[3] > 0.5
+    cells = np.empty(n, np.int64)
+    levels = np.empty(n, np.int64)
+    out = np.full(horizon, -1, np.int64)
+    for t in range(horizon):
+        k, lc = s // n_lc, s % n_lc
+        _, live, m = _status(k, lc, n, n_cells, n_levels, goal, has_b, cells, levels)
+        if not live:
+            break
+        j = policy[t, s]
+        out[t] = j
+        s, _ = _transition(
+            k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm
+        )
+    return out
+
+
+def _digits(j: int, n: int, n_actions: int) -> list[int]:
+    out = []
+    for _ in range(n):
+        out.append(j % n_actions)
+        j //= n_actions
+    return out[::-1]
+
+
+def joint_dp(
+    scenario: Scenario,
+    use_eh: bool,
+    starts,
+    n_actions: int = 4,
+    max_states: int = MAX_STATES,
+) -> list[tuple[float, list[list[int]]]]:
+    """Exact best total reward and joint actions per start, by DP over joint states x step.
+
+    Parameters
+    ----------
+    scenario
+        Any number of robots; with a battery every robot starts at ``battery.initial``.
+    use_eh
+        Whether the harvest enters the study's reward (ignored by the energy objective).
+    starts
+        One tuple of cells (one per robot) per start.
+    n_actions
+        4 (the environment's actions) or 5 (plus "stay as if blocked": the relaxation of
+        :func:`bounds`; such plans are not replayable).
+    max_states
+        Refuse (``ScenarioError``) joint spaces larger than this.
+    """
+    tb = tables(scenario, use_eh)
+    n = scenario.n_robots
+    n_states = (len(tb.cells) * tb.levels) ** n
+    if n_states > max_states:
+        raise ScenarioError(
+            f"{n_states:,} joint states exceed the exact DP's limit of {max_states:,}",
+            field=f"{scenario.name}.exact",
+            fix="use the bounds (exact = 'bounds') or a smaller grid / battery",
+        )
+    if n_actions**n > 127:
+        raise ScenarioError("too many joint actions for the DP", field=f"{scenario.name}.goals")
+    has_b = scenario.battery is not None
+    new_cell, kind = _cell_moves(n, len(tb.cells), n_actions, tb.target, tb.goal, has_b)
+    policy = np.zeros((scenario.horizon, n_states), dtype=np.int8)
+    args = (new_cell, kind, tb.goal, tb.harvest, tb.charge, tb.move_reward, tb.params)
+    value = _backward(n, len(tb.cells), tb.levels, n_actions, scenario.horizon, *args, policy)
+    out = []
+    n_lc = tb.levels**n
+    for start in starts:
+        k = 0
+        for c in start:
+            k = k * len(tb.cells) + tb.index[(int(c[0]), int(c[1]))]
+        lc = 0
+        for _ in range(n):
+            lc = lc * tb.levels + tb.initial
+        s0 = k * n_lc + lc
+        js = _forward(s0, scenario.horizon, n, len(tb.cells), tb.levels, n_actions, *args, policy)
+        actions = [_digits(int(j), n, n_actions) for j in js if j >= 0]
+        out.append((float(value[s0]), actions))
+    return out
+
+
 def optimal_single(scenario: Scenario, use_eh: bool, start: Cell) -> tuple[float, list[list[int]]]:
     """Best reward and its action sequence for one robot from ``start`` (DP over cell x step)."""
     if scenario.n_robots != 1:
         raise ScenarioError("optimal_single needs a one-robot scenario", field=scenario.name)
-    cells, index = _cells(scenario)
-    goal, harvest, n, horizon = (
-        scenario.goals[0],
-        harvest_map(scenario),
-        len(cells),
-        scenario.horizon,
-    )
-    nxt = np.zeros((n, 4), dtype=np.int64)
-    rew = np.zeros((n, 4))
-    for i, cell in enumerate(cells):
-        for a in range(4):
-            target, r = _robot_step(scenario, harvest, goal, cell, a, set(), use_eh)
-            nxt[i, a], rew[i, a] = index[target], r
-    at_goal = np.zeros(n, dtype=bool)
-    at_goal[index[goal]] = True
-    value = np.zeros(n)  # value-to-go with 0 steps left
-    policy = np.zeros((horizon, n), dtype=np.int64)
-    for t in range(horizon - 1, -1, -1):
-        q = rew + np.where(at_goal[nxt], 0.0, value[nxt])
-        policy[t] = np.argmax(q, axis=1)
-        value = q.max(axis=1)
-    s, actions = index[(int(start[0]), int(start[1]))], []
-    for t in range(horizon):
-        if at_goal[s]:
-            break
-        a = int(policy[t, s])
-        actions.append([a])
-        s = int(nxt[s, a])
-    return float(value[index[(int(start[0]), int(start[1]))]]), actions
-
-
-# ---------------------------------------------------------------------------- two robots (DP)
-def _joint_tables(scenario: Scenario, use_eh: bool):
-    cells, index = _cells(scenario)
-    g0, g1 = scenario.goals
-    harvest = harvest_map(scenario)
-    states = [(a, b) for a in cells for b in cells if a != b]
-    sid = {s: k for k, s in enumerate(states)}
-    nxt = np.zeros((len(states), 16), dtype=np.int64)
-    rew = np.zeros((len(states), 16))
-    for k, (c0, c1) in enumerate(states):
-        for j, (a0, a1) in enumerate(itertools.product(range(4), repeat=2)):
-            r = 0.0
-            n0 = c0
-            if c0 != g0:
-                n0, r0 = _robot_step(scenario, harvest, g0, c0, a0, {c1}, use_eh)
-                r += r0
-            n1 = c1
-            if c1 != g1:
-                n1, r1 = _robot_step(scenario, harvest, g1, c1, a1, {n0}, use_eh)
-                r += r1
-            nxt[k, j], rew[k, j] = sid[(n0, n1)], r
-    terminal = np.array([s == (g0, g1) for s in states])
-    return states, sid, nxt, rew, terminal
+    return joint_dp(scenario, use_eh, [(start,)])[0]
 
 
 def optimal_joint_dp(
@@ -114,65 +385,102 @@ def optimal_joint_dp(
     """Best total reward and joint actions for two robots, per start (DP over joint states)."""
     if scenario.n_robots != 2:
         raise ScenarioError("optimal_joint_dp needs a two-robot scenario", field=scenario.name)
-    _, sid, nxt, rew, terminal = _joint_tables(scenario, use_eh)
-    value = np.zeros(len(sid))
-    policy = np.zeros((scenario.horizon, len(sid)), dtype=np.int64)
-    for t in range(scenario.horizon - 1, -1, -1):
-        q = rew + np.where(terminal[nxt], 0.0, value[nxt])
-        policy[t] = np.argmax(q, axis=1)
-        value = q.max(axis=1)
+    return joint_dp(scenario, use_eh, starts)
+
+
+# ------------------------------------------------------------------------------------ bounds
+def _alone(scenario: Scenario, robot: int) -> Scenario:
+    return replace(
+        scenario, name=f"{scenario.name}#{robot}", goals=(scenario.goals[robot],), starts=()
+    )
+
+
+def bounds(scenario: Scenario, use_eh: bool, starts) -> list[dict]:
+    """Lower and upper bounds on the joint optimum per start (see the module docstring).
+
+    Returns per start ``{"lb", "ub", "actions"}``: ``actions`` replay to ``lb`` (the robots'
+    separate optimal plans executed together), ``ub`` sums the relaxed single-robot optima.
+    """
+    n = scenario.n_robots
+    alone = [_alone(scenario, i) for i in range(n)]
     out = []
     for start in starts:
-        s0 = s = sid[(tuple(start[0]), tuple(start[1]))]  # type: ignore[index]
-        actions: list[list[int]] = []
-        for t in range(scenario.horizon):
-            if terminal[s]:
-                break
-            j = int(policy[t, s])
-            actions.append([j // 4, j % 4])
-            s = int(nxt[s, j])
-        out.append((float(value[s0]), actions))
+        ub, plans = 0.0, []
+        for i in range(n):
+            ub += joint_dp(alone[i], use_eh, [(start[i],)], n_actions=5)[0][0]
+            plans.append(joint_dp(alone[i], use_eh, [(start[i],)])[0][1])
+        steps = max(len(p) for p in plans)
+        actions = [[p[t][0] if t < len(p) else 0 for p in plans] for t in range(steps)]
+        lb = replay(scenario, use_eh, start, actions).total_reward
+        out.append({"lb": lb, "ub": ub, "actions": actions})
     return out
+
+
+def joint_states(scenario: Scenario) -> int:
+    """Number of joint (cell, level) states the exact DP of ``scenario`` enumerates."""
+    levels = scenario.battery.levels if scenario.battery else 1
+    return (len(scenario.free_cells()) * levels) ** scenario.n_robots
 
 
 def optimal_trials(
     scenario: Scenario, use_eh: bool, method: str = "auto", time_limit: float = 60.0
 ):
-    """Exact optimum for every start of the scenario, replayed as :class:`Trial` objects.
+    """The reference for every start of the scenario, replayed as :class:`Trial` objects.
 
-    ``method``: ``dp`` (one robot: cell x step; two robots: joint DP), ``cpsat`` (two robots;
-    one robot always uses the DP) or ``auto`` (DP for one robot, CP-SAT for two). Returns ``(trials, info)`` where ``info``
-    holds the solver, the claimed objective per start and the solve time.
+    ``method``: ``dp`` (the exact joint DP, any number of robots), ``bounds`` (lower and upper
+    bounds, :func:`bounds`), ``cpsat`` (two robots without a battery; one robot always uses
+    the DP) or ``auto`` (the DP when its joint space fits ``MAX_STATES``, else the bounds).
+    Returns ``(trials, info)``: ``info`` holds the solver, the claimed objective per start
+    (the replayed one for the bounds), the status per start (``optimal`` or ``bounded``), the
+    upper bound per start and the solve time.
     """
     t0 = time.perf_counter()
     starts = scenario.starts
     if method == "auto":
-        method = "dp" if scenario.n_robots == 1 else "cpsat"
-    if scenario.n_robots == 1:  # the cell x step DP is exact; CP-SAT is for two robots
-        method = "dp"
-        solved = [optimal_single(scenario, use_eh, s[0]) for s in starts]
+        method = "dp" if joint_states(scenario) <= MAX_STATES else "bounds"
+    if scenario.n_robots == 1 and method == "cpsat":
+        method = "dp"  # the cell x step DP is exact; CP-SAT is for two robots
+    if method == "dp":
+        solved = joint_dp(scenario, use_eh, starts)
         statuses = ["optimal"] * len(starts)
-    elif method == "dp":
-        solved = optimal_joint_dp(scenario, use_eh, starts)
-        statuses = ["optimal"] * len(starts)
+        upper = [v for v, _ in solved]
+    elif method == "bounds":
+        found = bounds(scenario, use_eh, starts)
+        solved = [(b["lb"], b["actions"]) for b in found]
+        upper = [b["ub"] for b in found]
+        statuses = ["optimal" if b["ub"] - b["lb"] <= 1e-9 else "bounded" for b in found]
     elif method == "cpsat":
         from navigation.optimal_cpsat import optimal_cpsat
 
         results = [optimal_cpsat(scenario, use_eh, s, time_limit=time_limit) for s in starts]
         solved = [(r.objective, r.actions) for r in results]
         statuses = [r.status for r in results]
+        upper = [float("nan")] * len(starts)
     else:
-        raise ScenarioError(f"unknown exact method {method!r}", field="method", fix="dp or cpsat")
+        raise ScenarioError(
+            f"unknown exact method {method!r}", field="method", fix="auto, dp, bounds or cpsat"
+        )
     trials: list[Trial] = [
         replay(scenario, use_eh, s, acts) for s, (_, acts) in zip(starts, solved, strict=True)
     ]
     info = {
         "solver": method,
         "claimed": [v for v, _ in solved],
+        "upper": upper,
         "status": statuses,
         "time_s": time.perf_counter() - t0,
     }
     return trials, info
 
 
-__all__ = ["ACTIONS", "SCALE", "optimal_joint_dp", "optimal_single", "optimal_trials"]
+__all__ = [
+    "ACTIONS",
+    "MAX_STATES",
+    "SCALE",
+    "bounds",
+    "joint_dp",
+    "joint_states",
+    "optimal_joint_dp",
+    "optimal_single",
+    "optimal_trials",
+]

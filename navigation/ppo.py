@@ -65,14 +65,12 @@ def ppo_policy(model, scenario: Scenario):
     """A ranking policy for :func:`navigation.evaluate.rollout` from a trained PPO model."""
     import torch
 
-    constant = {"goals": np.array(scenario.goals, dtype=np.int64)}
-    if scenario.obstacles:
-        constant["obstacles"] = np.array(scenario.obstacles, dtype=np.int64)
-    if scenario.lights:
-        constant["lights"] = np.array(scenario.lights, dtype=np.int64)
+    from navigation.gym_env import constant_observation, observation
+
+    constant = constant_observation(scenario)
 
     def policy(world: GridWorld) -> list[list[int]]:
-        obs = {"robots": np.array(world.positions, dtype=np.int64), **constant}
+        obs = observation(world, constant)
         tensor, _ = model.policy.obs_to_tensor(obs)
         with torch.no_grad():
             dist = model.policy.get_distribution(tensor)

@@ -139,14 +139,28 @@ def _times_table(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def _lookup(scenarios: dict | None):
+    def find(name: str):
+        if scenarios and name in scenarios:
+            return scenarios[name]
+        return get_scenario(name)
+
+    return find
+
+
 def write_report(
-    rows: list[dict], out: Path, pictures: tuple[str, ...] = ("base1", "base2")
+    rows: list[dict],
+    out: Path,
+    pictures: tuple[str, ...] = ("base1", "base2"),
+    known: dict | None = None,
 ) -> Path:
-    """Write ``report.md``, ``paths/*.txt`` (every trial) and a few ``paths/*.png``."""
+    """Write ``report.md``, ``paths/*.txt`` (every trial) and a few ``paths/*.png``.
+
+    ``known`` maps names to :class:`Scenario` objects not known by name (scenario files).
+    """
+    find = _lookup(known)
     runs = {(r["scenario"], r["method"], r["eh"]): r for r in rows}
-    scenarios = sorted(
-        {r["scenario"] for r in rows}, key=lambda s: (list(FAMILY_TABLE).index(r_family(s)), s)
-    )
+    scenarios = sorted({r["scenario"] for r in rows}, key=lambda s: (_family_rank(s), s))
     lines = ["# Energy-harvesting-aware navigation: results", ""]
     lines += _source_comparison(runs)
     current = None
@@ -155,7 +169,7 @@ def write_report(
         if family != current:
             lines += [f"## {FAMILY_TABLE.get(family, family)}", ""]
             current = family
-        sc = get_scenario(name)
+        sc = find(name)
         lines += [
             f"### {name}: {sc.size}x{sc.size}, {sc.n_robots} robot(s), {len(sc.lights)} lights, w={sc.reward_weight}, range {sc.eh_range}",
             "",
@@ -164,8 +178,13 @@ def write_report(
     lines += _times_table(rows)
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.md").write_text("\n".join(lines) + "\n")
-    _write_paths(rows, out / "paths", pictures)
+    _write_paths(rows, out / "paths", pictures, find)
     return out / "report.md"
+
+
+def _family_rank(name: str) -> int:
+    family = r_family(name)
+    return list(FAMILY_TABLE).index(family) if family in FAMILY_TABLE else len(FAMILY_TABLE)
 
 
 def r_family(name: str) -> str:
@@ -175,13 +194,13 @@ def r_family(name: str) -> str:
     return family_of(name)
 
 
-def _write_paths(rows: list[dict], out: Path, pictures: tuple[str, ...]) -> None:
+def _write_paths(rows: list[dict], out: Path, pictures: tuple[str, ...], find) -> None:
     out.mkdir(parents=True, exist_ok=True)
     by_scenario: dict[str, list[dict]] = {}
     for r in rows:
         by_scenario.setdefault(r["scenario"], []).append(r)
     for name, runs in by_scenario.items():
-        sc = get_scenario(name)
+        sc = find(name)
         text = []
         for r in sorted(runs, key=lambda r: (r["method"], r["eh"])):
             for k, trial in enumerate(r["trials"][:3]):

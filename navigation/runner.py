@@ -23,7 +23,7 @@ import numpy as np
 from navigation.cases import family_of, get_scenario
 from navigation.evaluate import rollout, summarise
 from navigation.optimal import optimal_trials
-from navigation.qlearning import QAgent, train_qlearning
+from navigation.qlearning import QAgent, levels_of, q_policy, train_qlearning
 from navigation.scenario import Scenario, ScenarioError
 from navigation.world import GridWorld
 
@@ -49,7 +49,7 @@ def _qlearning(scenario, use_eh, seed, cache: Path, episodes: int | None):
     npy, meta = base.with_suffix(".npy"), base.with_suffix(".json")
     if npy.exists() and meta.exists():
         tables = np.load(npy)
-        agents = [QAgent(scenario.size, table=t) for t in tables]
+        agents = [QAgent(scenario.size, table=t, levels=levels_of(scenario)) for t in tables]
         return agents, 0.0, True, json.loads(meta.read_text())["train_s"]
     t0 = time.perf_counter()
     agents = train_qlearning(scenario, use_eh, seed=seed, episodes=episodes)
@@ -84,7 +84,7 @@ def run_one(
     cache_dir: str | Path | None = None,
     episodes: int | None = None,
     ppo_timesteps: int | None = None,
-    exact_method: str = "dp",
+    exact_method: str = "auto",
     cpsat_time_limit: float = 60.0,
     qtable_dir: str | Path | None = None,
 ) -> dict:
@@ -113,9 +113,7 @@ def run_one(
                 sc, use_eh, seed, cache, episodes
             )
 
-            def policy(world):
-                return [a.ranked_actions(world.positions[i]) for i, a in enumerate(agents)]
-
+            policy = q_policy(agents)
             if qtable_dir is not None:
                 Path(qtable_dir).mkdir(parents=True, exist_ok=True)
                 name = f"{sc.name}-{'eh' if use_eh else 'noeh'}.npy"

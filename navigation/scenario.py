@@ -4,6 +4,18 @@ A :class:`Scenario` is one immutable, validated object that every part of the pa
 the environment logic (:mod:`navigation.world`), both learners, the exact reference
 (:mod:`navigation.optimal`) and the evaluation. Cells are ``(row, col)`` tuples, as in the
 source's code (action 0 = row - 1, 1 = row + 1, 2 = col - 1, 3 = col + 1).
+
+Beyond the study (issue 18):
+
+- :class:`BatteryParams` (``Scenario.battery``, off when ``None``): every robot carries a
+  battery of integer units; a step (a bump too) costs ``move_cost`` units and the robot then
+  charges the study's harvest at its cell times ``harvest_gain``, **rounded down to whole
+  units** (decision: integer levels make the battery an exact, finite DP state, and the
+  environment, the DP and the evaluation all use the same rounded charge). A robot whose level
+  reaches 0 anywhere but on its goal is *flat*: it stops where it is (an obstacle for the
+  others), earns ``penalty_flat`` once, and its start counts as a failure.
+- ``Scenario.objective``: ``"study"`` (Eq 6 reward of the study, with or without EH) or
+  ``"energy"``, the well-posed energy-aware reward of :class:`EnergyReward` (needs a battery).
 """
 
 from __future__ import annotations
@@ -47,6 +59,84 @@ class RewardParams:
     penalty_move: float = -0.2
     reward_eh: float = 5.0
     eh_power: float = 2.0
+
+
+@dataclass(frozen=True)
+class BatteryParams:
+    """A battery per robot, in integer units (issue 18).
+
+    Parameters
+    ----------
+    capacity
+        Largest level (units); charging beyond it is lost.
+    initial
+        Level of every robot at the start of an episode (``1..capacity``).
+    move_cost
+        Units a step costs, whether the robot moves or bumps (it tried to move).
+    harvest_gain
+        Battery units per unit of the study's harvest; the charge of a step is
+        ``floor(harvest_gain * harvest(cell))``.
+    penalty_flat
+        Reward added once on the step on which a robot runs flat.
+    """
+
+    capacity: int = 12
+    initial: int = 8
+    move_cost: int = 1
+    harvest_gain: float = 1.0
+    penalty_flat: float = -100.0
+
+    def __post_init__(self) -> None:
+        if self.capacity < 1:
+            raise ScenarioError("capacity must be >= 1", field="battery.capacity")
+        if not 1 <= self.initial <= self.capacity:
+            raise ScenarioError(f"initial must be in 1..{self.capacity}", field="battery.initial")
+        if self.move_cost < 0:
+            raise ScenarioError("move_cost must be >= 0", field="battery.move_cost")
+        if self.harvest_gain < 0:
+            raise ScenarioError("harvest_gain must be >= 0", field="battery.harvest_gain")
+
+    @property
+    def levels(self) -> int:
+        """Number of battery levels, ``0..capacity``."""
+        return self.capacity + 1
+
+
+@dataclass(frozen=True)
+class EnergyReward:
+    """The well-posed energy-aware reward (``Scenario.objective == "energy"``, issue 18).
+
+    A robot's step earns ``-step_cost + energy_value * (level' - level)``, plus ``reward_done``
+    on the step it reaches its goal (plus the battery's ``penalty_flat`` if it runs flat). The
+    energy terms telescope: a robot that reaches its goal after ``L`` steps has earned
+    ``reward_done - step_cost * L + energy_value * (B_end - B_0)``, i.e. *reach the goal with
+    the most energy left, each step costing* ``step_cost``. Because the battery is capped, the
+    loiter that maximises the study's reward stops paying once the battery is full, and a
+    detour of ``k`` extra steps is taken only if it leaves at least ``k * step_cost /
+    energy_value`` more units at the goal (it pays for itself).
+
+    Parameters
+    ----------
+    reward_done
+        Reward of reaching the goal.
+    step_cost
+        Cost of every step (time).
+    energy_value
+        Reward per battery unit gained (negative when spent).
+    """
+
+    reward_done: float = 100.0
+    step_cost: float = 1.0
+    energy_value: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.step_cost <= 0:
+            raise ScenarioError("step_cost must be > 0", field="energy.step_cost")
+        if self.energy_value < 0:
+            raise ScenarioError("energy_value must be >= 0", field="energy.energy_value")
+
+
+OBJECTIVES = ("study", "energy")
 
 
 @dataclass(frozen=True)
@@ -102,6 +192,13 @@ class Scenario:
         Fixed evaluation start positions: one tuple of cells (one per robot) per trial.
     horizon
         Step limit of an evaluation episode (50 in the study) and of the exact optimum.
+    battery
+        The robots' battery, or ``None`` (the study: no battery, nobody runs flat).
+    objective
+        ``"study"`` (the study's reward) or ``"energy"`` (:class:`EnergyReward`, needs a
+        battery).
+    energy
+        Constants of the energy-aware reward.
     """
 
     name: str
@@ -115,8 +212,23 @@ class Scenario:
     train: TrainParams = field(default_factory=TrainParams)
     starts: tuple[tuple[Cell, ...], ...] = ()
     horizon: int = 50
+    battery: BatteryParams | None = None
+    objective: str = "study"
+    energy: EnergyReward = field(default_factory=EnergyReward)
 
     def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ScenarioError(
+                f"unknown objective {self.objective!r}",
+                field=f"{self.name}.objective",
+                fix=" or ".join(OBJECTIVES),
+            )
+        if self.objective == "energy" and self.battery is None:
+            raise ScenarioError(
+                "the energy objective needs a battery", field=f"{self.name}.battery"
+            )
+        if self.horizon < 1:
+            raise ScenarioError("horizon must be >= 1", field=f"{self.name}.horizon")
         if self.size < 2:
             raise ScenarioError("grid size must be >= 2", field=f"{self.name}.size")
         if not self.goals:

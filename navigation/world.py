@@ -20,6 +20,13 @@ Rules (the study's ``MultiRobotEnv.step`` and ``get_move_reward``):
   Harvest is tracked whether or not EH is in the reward.
 - Step reward: ``move`` without EH; ``w * move + (1 - w) * harvest`` with EH.
 - The episode is done when every robot is at its goal.
+
+Battery (``scenario.battery``, issue 18; :class:`navigation.scenario.BatteryParams`): after its
+move (or bump) a robot's level becomes ``min(capacity, level - move_cost + charge(cell))``
+with ``charge`` the harvest rounded down to units (:func:`charge_map`); at ``<= 0`` off its goal
+it is *flat* (level 0): it stops, keeps its cell, and the step earns ``penalty_flat`` on top.
+A robot is *stopped* when it is at its goal or flat; stopped robots are skipped. With the
+``energy`` objective the step reward is :func:`energy_step_reward` instead of the study's.
 """
 
 from __future__ import annotations
@@ -52,6 +59,29 @@ def harvest_map(scenario: Scenario) -> np.ndarray:
                     total += 1.0 / d**p.eh_power
             out[r, c] = total
     return out
+
+
+def charge_map(scenario: Scenario) -> np.ndarray:
+    """Battery units charged at every cell (``size x size`` ints; zeros without a battery)."""
+    if scenario.battery is None:
+        return np.zeros((scenario.size, scenario.size), dtype=np.int64)
+    gain = scenario.battery.harvest_gain
+    # the small epsilon keeps exact products such as 5 * 1.0 from rounding down to 4
+    return np.floor(gain * harvest_map(scenario) + 1e-9).astype(np.int64)
+
+
+def battery_after(scenario: Scenario, level: int, charge: int) -> int:
+    """Level after one step that charged ``charge`` units (clipped to ``0..capacity``)."""
+    b = scenario.battery
+    assert b is not None
+    return max(0, min(b.capacity, level - b.move_cost + charge))
+
+
+def energy_step_reward(scenario: Scenario, kind: str, level: int, new_level: int) -> float:
+    """Step reward of the energy objective (:class:`navigation.scenario.EnergyReward`)."""
+    e = scenario.energy
+    r = -e.step_cost + e.energy_value * (new_level - level)
+    return r + e.reward_done if kind == DONE else r
 
 
 def move_outcome(
@@ -95,6 +125,8 @@ class StepResult:
     kind: str
     harvest: float
     reward: float
+    battery: int = 0
+    flat: bool = False
 
 
 class GridWorld:
@@ -112,13 +144,21 @@ class GridWorld:
         self.scenario = scenario
         self.use_eh = use_eh
         self.harvest = harvest_map(scenario)
+        self.charge = charge_map(scenario)
         self.positions: list[Cell] = []
         self.harvested = [0.0] * scenario.n_robots
+        self.battery = [0] * scenario.n_robots
+        self.flat = [False] * scenario.n_robots
 
     def reset(self, starts: tuple[Cell, ...] | list[Cell]) -> None:
-        """Place the robots at ``starts`` and zero their harvest."""
+        """Place the robots at ``starts``, zero their harvest and fill their batteries to
+        the initial level."""
         self.positions = [tuple(map(int, s)) for s in starts]  # type: ignore[misc]
-        self.harvested = [0.0] * self.scenario.n_robots
+        n = self.scenario.n_robots
+        self.harvested = [0.0] * n
+        b = self.scenario.battery
+        self.battery = [b.initial if b else 0] * n
+        self.flat = [False] * n
 
     def random_starts(self, rng) -> list[Cell]:
         """Distinct random free cells that are not goals (``rng`` has ``integers`` or ``randrange``)."""
@@ -137,8 +177,16 @@ class GridWorld:
         return self.positions[robot] == self.scenario.goals[robot]
 
     def all_done(self) -> bool:
-        """Whether every robot is at its goal (the episode's end)."""
+        """Whether every robot is at its goal (a success)."""
         return all(self.is_done(i) for i in range(self.scenario.n_robots))
+
+    def is_stopped(self, robot: int) -> bool:
+        """Whether robot ``robot`` is at its goal or flat (it takes no more steps)."""
+        return self.flat[robot] or self.is_done(robot)
+
+    def all_stopped(self) -> bool:
+        """Whether no robot can move any more (the episode's end)."""
+        return all(self.is_stopped(i) for i in range(self.scenario.n_robots))
 
     def others(self, robot: int) -> set[Cell]:
         """Cells held by the robots other than ``robot``."""
@@ -152,22 +200,37 @@ class GridWorld:
         )
 
     def step_robot(self, robot: int, action: int) -> StepResult:
-        """Move one robot (it must not be done), harvest, and return the step's reward."""
-        cell, kind = move_outcome(
-            self.scenario, self.positions[robot], int(action), self.others(robot)
-        )
+        """Move one robot (it must not be stopped), harvest, charge, and return the reward."""
+        sc = self.scenario
+        cell, kind = move_outcome(sc, self.positions[robot], int(action), self.others(robot))
         self.positions[robot] = cell
-        if cell == self.scenario.goals[robot]:
+        if cell == sc.goals[robot]:
             kind = DONE
         harvest = float(self.harvest[cell])
         self.harvested[robot] += harvest
-        return StepResult(
-            cell, kind, harvest, step_reward(self.scenario, kind, harvest, self.use_eh)
-        )
+        level, flat = self.battery[robot], False
+        new_level = level
+        if sc.battery is not None:
+            new_level = battery_after(sc, level, int(self.charge[cell]))
+            flat = new_level == 0 and kind != DONE
+        if sc.objective == "energy":
+            reward = energy_step_reward(sc, kind, level, new_level)
+        else:
+            reward = step_reward(sc, kind, harvest, self.use_eh)
+        if sc.battery is not None:
+            self.battery[robot] = new_level
+            self.flat[robot] = flat
+            if flat:
+                reward += sc.battery.penalty_flat
+        return StepResult(cell, kind, harvest, reward, self.battery[robot], flat)
 
     def step(self, actions) -> tuple[list[StepResult | None], bool]:
-        """One joint step (robots in index order; done robots skipped, ``None`` for them)."""
+        """One joint step (robots in index order; stopped robots skipped, ``None`` for them).
+
+        Returns the per-robot results and whether the episode is over (every robot stopped).
+        """
         results: list[StepResult | None] = []
         for robot, action in enumerate(actions):
-            results.append(None if self.is_done(robot) else self.step_robot(robot, int(action)))
-        return results, self.all_done()
+            stopped = self.is_stopped(robot)
+            results.append(None if stopped else self.step_robot(robot, int(action)))
+        return results, self.all_stopped()

@@ -25,34 +25,46 @@ nav = typer.Typer(
 
 @nav.command("list")
 def list_scenarios() -> None:
-    """List the Table 10 scenarios."""
-    from navigation.cases import table10_scenarios
+    """List the named scenarios (Table 10, Table 14, three robots, energy-aware variants)."""
+    from navigation.cases import all_scenarios
 
-    for name, sc in table10_scenarios().items():
+    for name, sc in all_scenarios().items():
+        battery = f" battery={sc.battery.initial}/{sc.battery.capacity}" if sc.battery else ""
         typer.echo(
-            f"{name:14s} {sc.size}x{sc.size} robots={sc.n_robots} lights={len(sc.lights)} "
-            f"w={sc.reward_weight} range={sc.eh_range} episodes={sc.train.episodes} ppo={sc.train.ppo_timesteps}"
+            f"{name:22s} {sc.size}x{sc.size} robots={sc.n_robots} lights={len(sc.lights)} "
+            f"w={sc.reward_weight} range={sc.eh_range} episodes={sc.train.episodes} "
+            f"ppo={sc.train.ppo_timesteps} objective={sc.objective}{battery}"
         )
 
 
 @nav.command("run")
 def run(
-    scenario: str = typer.Option("base1", help="Table 10 scenario name (see `navigate list`)."),
+    scenario: str = typer.Option(
+        "base1", help="A scenario name (see `navigate list`) or a scenario file FILE.json."
+    ),
     method: str = typer.Option("qlearning", help="qlearning, ppo or exact."),
     eh: bool = typer.Option(True, "--eh/--no-eh", help="Harvest in the reward."),
     both: bool = typer.Option(False, help="Run with and without EH (for the ratio columns)."),
     seed: int = typer.Option(0, help="Training seed."),
     episodes: int = typer.Option(0, help="Override the Q-learning episodes (0: the scenario's)."),
     timesteps: int = typer.Option(0, help="Override the PPO timesteps (0: the scenario's)."),
-    exact: str = typer.Option("dp", help="Two-robot optimum: dp or cpsat."),
+    exact: str = typer.Option("auto", help="Reference: auto, dp, bounds or cpsat."),
     cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
     out: Path = typer.Option(Path("nav-out"), "-o", "--out", help="Output directory."),
 ) -> None:
-    """Train and evaluate one method on one scenario; with the exact optimum for the gap."""
+    """Train and evaluate one method on one scenario; with the exact optimum for the gap.
+
+    ``--scenario FILE.json`` runs a grid of one's own (JSON Schema:
+    ``navigation/scenario.schema.json``); a malformed file exits 2 naming the field.
+    """
+    from navigation.cases import get_scenario
     from navigation.report import write_report
     from navigation.runner import run_one
     from navigation.store import connect, read_runs, write_run
 
+    sc = get_scenario(scenario)  # a bad name or file fails here, before any output
+    if sc.objective == "energy":
+        both = False  # the energy objective always counts the battery's energy
     con = connect(out / "runs.sqlite")
     settings = (False, True) if both else (eh,)
     methods = [method] if method == "exact" else [method, "exact"]
@@ -60,7 +72,7 @@ def run(
         for e in settings:
             t0 = time.perf_counter()
             row = run_one(
-                scenario,
+                sc,
                 m,
                 e,
                 seed=seed,
@@ -72,12 +84,12 @@ def run(
             )
             write_run(con, row)
             typer.echo(
-                f"{scenario} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
+                f"{sc.name} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
                 f"successes, path {row['avg_path_length']:.2f}, EH {row['avg_eh']:.2f}, "
                 f"mean reward {row['mean_total_reward']:.3f} ({time.perf_counter() - t0:.2f} s)"
             )
     con.close()
-    report = write_report(read_runs(out / "runs.sqlite"), out)
+    report = write_report(read_runs(out / "runs.sqlite"), out, known={sc.name: sc})
     typer.echo(f"report: {report}")
 
 
@@ -114,7 +126,7 @@ def study(
 
 @nav.command("show")
 def show(
-    scenario: str = typer.Option("base1", help="Table 10 scenario name."),
+    scenario: str = typer.Option("base1", help="A scenario name or a scenario file FILE.json."),
     store: Path = typer.Option(None, help="A runs.sqlite to take a path from."),
     method: str = typer.Option("qlearning", help="Method of the stored path."),
     eh: bool = typer.Option(True, "--eh/--no-eh", help="EH setting of the stored path."),
@@ -133,7 +145,7 @@ def show(
         match = [
             r
             for r in read_runs(store)
-            if (r["scenario"], r["method"], r["eh"]) == (scenario, method, eh)
+            if (r["scenario"], r["method"], r["eh"]) == (sc.name, method, eh)
         ]
         if not match:
             raise ScenarioError(f"no {method} run with eh={eh} for {scenario}", file=str(store))
