@@ -81,7 +81,7 @@ def detour_rows(scenario: Scenario, optimum: list[Trial]) -> list[dict]:
                 {
                     "start": k,
                     "robot": i,
-                    "L0": bfs_length(scenario, tuple(start), scenario.goals[i]),
+                    "L0": bfs_length(scenario, (int(start[0]), int(start[1])), scenario.goals[i]),
                     "LS": s.steps[0] if reached else None,
                     "BS": s.battery[0] if reached else None,
                     "L": trial.steps[i],
