@@ -229,9 +229,31 @@ def table14_scenarios() -> dict[str, Scenario]:
     return out
 
 
+#: The source's Table 15: the grid parameter test's Q-learning budgets (episodes, max steps).
+TABLE15_Q = {
+    (5, 1): ((500, 1000, 2000), (50, 100)),
+    (5, 2): ((1000, 2000, 3000), (100, 200)),
+    (20, 1): ((1000, 5000, 10000), (100, 200)),
+    (20, 2): ((5000, 10000, 20000), (200, 400)),
+}
+
+
+def table15_scenarios() -> dict[str, Scenario]:
+    """The grid layouts with every Q-learning budget of Table 15 (``t15-grid5-r1-e500-m50``)."""
+    out = {}
+    for (size, robots), (episodes, steps) in TABLE15_Q.items():
+        sc = base_case(robots, size)
+        for e in episodes:
+            for m in steps:
+                name = f"t15-{sc.name}-e{e}-m{m}"
+                train = TrainParams(e, m, sc.train.ppo_timesteps)
+                out[name] = replace(sc, name=name, train=train)
+    return out
+
+
 def all_scenarios() -> dict[str, Scenario]:
     """Every named scenario: Table 10, Table 14, three robots, and their energy variants."""
-    study = {**table10_scenarios(), **table14_scenarios()}
+    study = {**table10_scenarios(), **table14_scenarios(), **table15_scenarios()}
     three = three_robot_case()
     out = {**study, three.name: three}
     for sc in [*table10_scenarios().values(), three]:
@@ -244,6 +266,7 @@ def all_scenarios() -> dict[str, Scenario]:
 FAMILY_TABLE = {
     "base": "Table 11 (multi-robot)",
     "t14": "Table 14 (grid size, base-case budgets)",
+    "t15": "Table 15 (grid parameter test, Q-learning)",
     "grid": "Table 17 (grid size, Table 16 budgets)",
     "lights": "Table 18 (light sources)",
     "weight": "Table 19 (reward weight)",

@@ -1,0 +1,96 @@
+"""The runs behind every table of the study and the issue-18 additions (``bench/navigation-tables.toml``).
+
+:func:`table_tasks` expands a :class:`TablePlan` into keyword dicts for
+:func:`navigation.runner.run_one`, one per (scenario, method, EH, seed):
+
+- every (scenario, method, EH) row of Tables 11, 14, 17-20
+  (:data:`navigation.source_tables.SOURCE`): Q-learning with ``q_seeds`` seeds, PPO with
+  ``ppo_seeds`` seeds at ``ppo_fraction`` of the study's timesteps; Table 19 has EH runs only;
+- Table 15's Q-learning grid (:func:`navigation.cases.table15_scenarios`) with ``t15_seeds``
+  seeds (``t15_seeds_big`` for the 20x20 two-robot block, the costliest);
+- the exact optimum of every scenario and EH setting (seed-independent, one run);
+- the energy-aware variant of every Table 10 scenario (``energy-*``): exact, Q-learning with
+  ``energy_q_seeds`` seeds, PPO on ``energy_ppo`` scenarios;
+- the three-robot case ``r3-grid5`` (with and without EH) and ``energy-r3-grid5``.
+
+Decision: PPO's budget is a fraction of the study's per-scenario timesteps (not one number for
+all), so the ratios between scenarios stay the study's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from navigation.cases import all_scenarios, table15_scenarios
+from navigation.source_tables import SOURCE
+
+
+@dataclass(frozen=True)
+class TablePlan:
+    """Seeds and budgets of the tables study (see the module docstring)."""
+
+    q_seeds: int = 10
+    ppo_seeds: int = 1
+    ppo_fraction: float = 0.25
+    t15_seeds: int = 10
+    t15_seeds_big: int = 3
+    energy_q_seeds: int = 5
+    energy_ppo: tuple[str, ...] = (
+        "energy-base1",
+        "energy-base2",
+        "energy-grid5-r1",
+        "energy-grid5-r2",
+        "energy-r3-grid5",
+    )
+    three_robot_ppo: bool = True
+
+
+def _ppo_timesteps(name: str, fraction: float) -> int:
+    return max(2048, int(all_scenarios()[name].train.ppo_timesteps * fraction))
+
+
+def table_tasks(plan: TablePlan = TablePlan()) -> list[dict]:
+    """Every run of the plan, PPO first (the longest), then Q-learning, then the exact ones."""
+    ppo: list[dict] = []
+    q: list[dict] = []
+    exact: set[tuple[str, bool]] = set()
+
+    def add_q(name: str, eh: bool, seeds: int) -> None:
+        q.extend(
+            {"scenario": name, "method": "qlearning", "use_eh": eh, "seed": s} for s in range(seeds)
+        )
+        exact.add((name, eh))
+
+    def add_ppo(name: str, eh: bool) -> None:
+        steps = _ppo_timesteps(name, plan.ppo_fraction)
+        ppo.extend(
+            {"scenario": name, "method": "ppo", "use_eh": eh, "seed": s, "ppo_timesteps": steps}
+            for s in range(plan.ppo_seeds)
+        )
+        exact.add((name, eh))
+
+    for _, name, method, eh in SOURCE:
+        if method == "qlearning":
+            add_q(name, eh, plan.q_seeds)
+        else:
+            add_ppo(name, eh)
+    for name in table15_scenarios():
+        seeds = plan.t15_seeds_big if name.startswith("t15-grid20-r2") else plan.t15_seeds
+        for eh in (False, True):
+            q.extend(
+                {"scenario": name, "method": "qlearning", "use_eh": eh, "seed": s}
+                for s in range(seeds)
+            )
+    for name in [n for n in all_scenarios() if n.startswith("energy-")]:
+        add_q(name, True, plan.energy_q_seeds)
+        if name in plan.energy_ppo:
+            add_ppo(name, True)
+    for eh in (False, True):
+        add_q("r3-grid5", eh, plan.q_seeds)
+        if plan.three_robot_ppo:
+            add_ppo("r3-grid5", eh)
+    exact_tasks = [
+        {"scenario": name, "method": "exact", "use_eh": eh, "seed": 0, "exact_method": "auto"}
+        for name, eh in sorted(exact)
+    ]
+    return ppo + q + exact_tasks
