@@ -353,3 +353,144 @@ def table15(rows: list[dict]) -> list[str]:
 def families(rows: list[dict]) -> set[str]:
     """Scenario families present in ``rows``."""
     return {family_of(r["scenario"]) for r in rows}
+
+
+# ------------------------------------------------------------------ beyond the study
+def _trial(d: dict):
+    from navigation.evaluate import Trial
+
+    fields = {k: v for k, v in d.items() if k not in ("success", "total_reward")}
+    fields["start"] = [tuple(c) for c in fields["start"]]
+    return Trial(**fields)
+
+
+def gap_pct(run: dict, reference: dict, key: str = "claimed") -> float:
+    """Mean over starts of (reference - ours) / |reference|, in % (reference per start)."""
+    refs = reference["extra"].get(key) or [t["total_reward"] for t in reference["trials"]]
+    gaps = [
+        (ref - mine["total_reward"]) / abs(ref) * 100 if ref else 0.0
+        for mine, ref in zip(run["trials"], refs, strict=True)
+    ]
+    return sum(gaps) / len(gaps)
+
+
+def _learner_cells(runs: dict, name: str, eh: bool, exact: dict, key: str = "claimed") -> list[str]:
+    cells = []
+    for method in ("qlearning", "ppo"):
+        mine = runs.get((name, method, eh), [])
+        if not mine:
+            cells.append("-")
+            continue
+        succ = spread([r["successes"] for r in mine])
+        gap = spread([gap_pct(r, exact, key) for r in mine])
+        flat = sum(
+            r["extra"].get("flat", 0) or sum(sum(t.get("flat", [])) for t in r["trials"])
+            for r in mine
+        )
+        cells.append(
+            f"{len(mine)} seed(s): succ {_fmt(succ['mean'], 1)}, gap {_cell(gap, 1)} %, flat {flat}"
+        )
+    return cells
+
+
+def energy_section(rows: list[dict]) -> list[str]:
+    """The energy-aware reward on every study scenario: optimum, detours, learners."""
+    from navigation.detours import detour_rows
+
+    runs = group_runs(rows)
+    names = sorted({r["scenario"] for r in rows if r["scenario"].startswith("energy-")})
+    lines = [
+        "## The energy-aware reward on every scenario of the study",
+        "",
+        "Objective `energy` with a battery (12 units, 8 at the start, 1 per step, charge = the "
+        "study's harvest rounded down): reward 100 at the goal, -1 per step, +1 per unit gained "
+        "(-1 per unit spent), -100 for running flat. Per scenario: the optimum's successes, "
+        "its mean path `L` and the study-reward optimum's mean path (EH on) for contrast; "
+        "`L0` the plain shortest path (BFS), `LS` the shortest path that never runs flat; "
+        "`max L-LS` the longest detour, which must be paid for by the energy it leaves at the "
+        "goal, `c (L - LS) <= v (B - BS)` (`pays`: per robot and start; for two robots "
+        "the robots' S paths may meet, then the per-robot check may legitimately fail and "
+        "`meet` says so).",
+        "",
+        "| Scenario | Reference | Opt succ | Opt L | Study-reward opt L | L0 | LS | max L-LS | Pays | S paths meet | Q-learning | PPO |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in names:
+        exact = runs.get((name, "exact", True), [None])[0]
+        if exact is None:
+            continue
+        sc = get_scenario(name)
+        trials = [_trial(t) for t in exact["trials"]]
+        det = detour_rows(sc, trials)
+        study = runs.get((name.removeprefix("energy-"), "exact", True), [None])[0]
+        status = set(exact["extra"].get("status", []))
+        ref = "exact DP" if status == {"optimal"} else "bounds (lb plan)"
+        ls = [d["LS"] for d in det if d["LS"] is not None]
+        extra = [d["L"] - d["LS"] for d in det if d["LS"] is not None and d["reached"]]
+        pays = [d["pays"] for d in det if d["pays"] is not None]
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    name,
+                    ref,
+                    f"{exact['successes']}/10",
+                    _fmt(exact["avg_path_length"]),
+                    _fmt(study["avg_path_length"]) if study else "-",
+                    _fmt(statistics.fmean([d["L0"] for d in det])),
+                    _fmt(statistics.fmean(ls)) if ls else "-",
+                    str(max(extra)) if extra else "-",
+                    f"{sum(pays)}/{len(pays)}",
+                    str(any(d["meet"] for d in det)),
+                    *_learner_cells(runs, name, True, exact),
+                ]
+            )
+            + " |"
+        )
+    return lines + [""]
+
+
+def three_robot_section(rows: list[dict]) -> list[str]:
+    """Three robots: the exact joint DP (study reward) and the bounds (energy reward)."""
+    runs = group_runs(rows)
+    lines = [
+        "## Three robots (beyond the study)",
+        "",
+        "`r3-grid5`: the 5x5 case with a third robot; the reference is the exact joint DP over "
+        "(cell, cell, cell) x step (13,824 joint states). `energy-r3-grid5` adds the battery: "
+        "(24 cells x 13 levels)^3 = 30M joint states are beyond the exact DP, so the reference "
+        "is the pair of bounds (upper: the sum of each robot's relaxed single-robot optimum; "
+        "lower: the robots' separate optimal plans executed together). Gaps are to the "
+        "optimum (DP) or to the upper bound (bounds; the gap to the optimum is at most this).",
+        "",
+        "| Scenario | EH | Reference | Ref. mean reward | Upper bound mean | Q-learning | PPO |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, eh in (("r3-grid5", False), ("r3-grid5", True), ("energy-r3-grid5", True)):
+        exact = runs.get((name, "exact", eh), [None])[0]
+        if exact is None:
+            continue
+        upper = exact["extra"].get("upper") or exact["extra"]["claimed"]
+        status = set(exact["extra"].get("status", []))
+        key = "claimed" if status == {"optimal"} else "upper"
+        lines.append(
+            f"| {name} | {'EH' if eh else 'No EH'} | {'exact DP' if key == 'claimed' else 'bounds'} "
+            f"| {_fmt(exact['mean_total_reward'])} | {_fmt(statistics.fmean(upper))} | "
+            + " | ".join(_learner_cells(runs, name, eh, exact, key))
+            + " |"
+        )
+    return lines + [""]
+
+
+def write_tables(rows: list[dict], out, header: list[str] | None = None):
+    """Write ``tables.md`` (every table of the study, then the additions); returns its path."""
+    from pathlib import Path
+
+    lines = ["# Navigation: every table of the study, with spread and verdicts", ""]
+    lines += header or []
+    lines += study_tables(rows) + times_table(rows) + table15(rows)
+    lines += energy_section(rows) + three_robot_section(rows)
+    path = Path(out) / "tables.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path

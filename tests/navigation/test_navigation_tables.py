@@ -1,0 +1,71 @@
+"""The study's tables beside ours (navigation.tables, navigation.source_tables, table_plan)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from navigation.cases import get_scenario
+from navigation.runner import run_one
+from navigation.source_tables import SOURCE
+from navigation.table_plan import TablePlan, table_tasks
+from navigation.tables import comparison_rows, inside, rescored_eh, spread
+
+
+def test_spread_and_inside_use_the_range_over_seeds():
+    s = spread([6.6, 7.0, 7.4])
+    assert (s["min"], s["max"], s["n"]) == (6.6, 7.4, 3)
+    assert inside(6.8, s, 0.25) and not inside(7.6, s, 0.25)
+    one = spread([6.6])
+    assert inside(6.8, one, 0.25) and not inside(7.0, one, 0.25)
+
+
+def test_rescoring_with_the_scenarios_own_constants_gives_the_measured_harvest(tmp_path):
+    row = run_one("base1", "qlearning", True, cache_dir=tmp_path, episodes=300)
+    sc = get_scenario("base1")
+    same = rescored_eh(row, sc, sc.reward.reward_eh, sc.reward.eh_power)
+    assert same == pytest.approx(row["avg_eh"], abs=1e-9)
+    assert row["avg_eh"] > 0  # the paths pass within range 3 of a light
+    assert rescored_eh(row, sc, 5.0, 1.0) > row["avg_eh"]  # 1/d harvests more than 1/d**2
+
+
+def _fake(scenario, method, eh, seed, path, harvest, failures=0):
+    return {
+        "scenario": scenario, "method": method, "eh": eh, "seed": seed, "failures": failures,
+        "successes": 10 - failures, "avg_path_length": path, "avg_eh": harvest,
+        "avg_reward": 0.0, "trials": [], "extra": {}, "cached": False,
+        "build_s": 0.0, "train_s": 0.0, "test_s": 0.0,
+    }  # fmt: skip
+
+
+def test_a_row_is_inside_when_our_seeds_bracket_the_study_value_and_outside_otherwise():
+    src = SOURCE[(11, "base1", "qlearning", False)]  # path 6.8, EH 3.61
+    rows = [
+        _fake("base1", "qlearning", False, 0, src.path - 0.2, src.eh + 5),
+        _fake("base1", "qlearning", False, 1, src.path + 0.2, src.eh + 6),
+    ]
+    (row,) = [c for c in comparison_rows(rows) if c["table"] == 11 and c["scenario"] == "base1"
+              and c["method"] == "qlearning" and not c["eh"]]  # fmt: skip
+    assert row["verdict"] == {"failures": True, "path": True, "eh": False}
+    assert row["seeds"] == 2 and row["reason"]
+
+
+def test_the_plan_runs_every_study_row_with_the_promised_seeds():
+    plan = TablePlan()
+    tasks = table_tasks(plan)
+    keys = {(t["scenario"], t["method"], t["use_eh"]) for t in tasks}
+    for _, name, method, eh in SOURCE:
+        assert (name, method, eh) in keys
+        seeds = {
+            t["seed"]
+            for t in tasks
+            if (t["scenario"], t["method"], t["use_eh"]) == (name, method, eh)
+        }
+        assert len(seeds) == (plan.q_seeds if method == "qlearning" else plan.ppo_seeds)
+    ppo = [t for t in tasks if t["method"] == "ppo"]
+    base1 = next(t for t in ppo if t["scenario"] == "base1")
+    assert base1["ppo_timesteps"] == int(
+        get_scenario("base1").train.ppo_timesteps * plan.ppo_fraction
+    )
+    assert replace(plan, ppo_seeds=2) != plan
