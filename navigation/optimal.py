@@ -32,176 +32,20 @@ Each returns, per start, the joint action sequence; :func:`optimal_trials` repla
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numba as nb
 import numpy as np
 
 from navigation.evaluate import Trial, replay
+from navigation.kernel import cell_moves, tables, transition
 from navigation.scenario import Cell, Scenario, ScenarioError
-from navigation.world import ACTIONS, charge_map, harvest_map
+from navigation.world import ACTIONS
 
 SCALE = 1_000_000
 #: Largest joint state count the exact DP enumerates (the policy takes one byte per state
 #: and step: 4M states x 50 steps = 200 MB).
 MAX_STATES = 4_000_000
-_MOVED, _OOB, _COLL, _DONE = 0, 1, 2, 3
-
-
-@dataclass(frozen=True)
-class Tables:
-    """The per-cell arrays and constants the numba kernel reads (built once per scenario)."""
-
-    cells: list[Cell]
-    index: dict[Cell, int]
-    target: np.ndarray  # (C, 4): next cell index, -1 out of bounds, -2 obstacle
-    goal: np.ndarray  # (n,) cell index of each robot's goal
-    harvest: np.ndarray  # (C,) the study's harvest at each cell
-    charge: np.ndarray  # (C,) battery units charged at each cell
-    move_reward: np.ndarray  # (4,) moved, out of bounds, collision, done
-    params: np.ndarray  # see _params
-    levels: int
-    initial: int
-
-
-def _params(scenario: Scenario, use_eh: bool) -> np.ndarray:
-    b, e = scenario.battery, scenario.energy
-    return np.array(
-        [
-            1.0 if scenario.objective == "energy" else 0.0,  # 0 objective
-            1.0 if use_eh else 0.0,  # 1 EH in the study reward
-            scenario.reward_weight,  # 2 w
-            1.0 if b is not None else 0.0,  # 3 battery on
-            b.capacity if b else 0.0,  # 4
-            b.move_cost if b else 0.0,  # 5
-            b.penalty_flat if b else 0.0,  # 6
-            e.step_cost,  # 7
-            e.energy_value,  # 8
-            e.reward_done,  # 9
-        ]
-    )
-
-
-def tables(scenario: Scenario, use_eh: bool) -> Tables:
-    """The kernel's view of ``scenario`` (free cells indexed row-major)."""
-    cells = scenario.free_cells()
-    index = {c: i for i, c in enumerate(cells)}
-    target = np.empty((len(cells), 4), dtype=np.int64)
-    for i, (r, c) in enumerate(cells):
-        for a, (dr, dc) in enumerate(ACTIONS):
-            t = (r + dr, c + dc)
-            target[i, a] = -1 if not scenario.inside(t) else index.get(t, -2)
-    p = scenario.reward
-    h, q = harvest_map(scenario), charge_map(scenario)
-    b = scenario.battery
-    return Tables(
-        cells=cells,
-        index=index,
-        target=target,
-        goal=np.array([index[g] for g in scenario.goals], dtype=np.int64),
-        harvest=np.array([h[c] for c in cells], dtype=np.float64),
-        charge=np.array([q[c] for c in cells], dtype=np.int64),
-        move_reward=np.array(
-            [p.penalty_move, p.penalty_invalid_move, p.penalty_collision, p.reward_done]
-        ),
-        params=_params(scenario, use_eh),
-        levels=b.levels if b else 1,
-        initial=b.initial if b else 0,
-    )
-
-
-@nb.njit(cache=True)
-def _cell_moves(n, n_cells, n_actions, tgt, goal, has_b):
-    """The cell part of every joint step: per cell tuple ``k`` (base ``n_cells``, robot 0 the
-    most significant digit), flat mask ``m`` (bit ``i``: robot ``i`` is flat) and joint action
-    ``j`` (base ``n_actions``, robot 0 most significant; action 4 = stay as if blocked, only in
-    the relaxation of :func:`bounds`): each robot's next cell and outcome kind (-1: stopped).
-    Robots move in index order against the cells the others hold at that moment, as in
-    ``GridWorld.step``."""
-    n_k = n_cells**n
-    n_m = 2**n if has_b else 1
-    n_j = n_actions**n
-    new_cell = np.zeros((n_k, n_m, n_j, n), np.int16)
-    kind = np.full((n_k, n_m, n_j, n), -1, np.int8)
-    cells = np.empty(n, np.int64)
-    nc = np.empty(n, np.int64)
-    for k in range(n_k):
-        r = k
-        for i in range(n - 1, -1, -1):
-            cells[i] = r % n_cells
-            r //= n_cells
-        for m in range(n_m):
-            for j in range(n_j):
-                for i in range(n):
-                    nc[i] = cells[i]
-                div = n_actions ** (n - 1)
-                for i in range(n):
-                    a = (j // div) % n_actions
-                    div = max(div // n_actions, 1)
-                    c = nc[i]
-                    if c == goal[i] or (m >> i) & 1:
-                        new_cell[k, m, j, i] = c
-                        continue
-                    kd = _MOVED
-                    t = c
-                    if a == 4:
-                        kd = _COLL
-                    else:
-                        t = tgt[c, a]
-                        if t == -1:
-                            t, kd = c, _OOB
-                        elif t == -2:
-                            t, kd = c, _COLL
-                        else:
-                            for q in range(n):
-                                if q != i and nc[q] == t:
-                                    t, kd = c, _COLL
-                                    break
-                    if t == goal[i]:
-                        kd = _DONE
-                    nc[i] = t
-                    new_cell[k, m, j, i] = t
-                    kind[k, m, j, i] = kd
-    return new_cell, kind
-
-
-@nb.njit(cache=True, inline="always")
-def _transition(k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm):
-    """Next state index and summed reward of joint action ``j`` from cells ``k``, ``levels``
-    (flat mask ``m``): the battery and reward part of the step (mirrors ``GridWorld``)."""
-    n = levels.shape[0]
-    has_b = prm[3] > 0.5
-    cap = int(prm[4])
-    cost = int(prm[5])
-    nk = 0
-    nlc = 0
-    total = 0.0
-    for i in range(n):
-        t = np.int64(new_cell[k, m, j, i])
-        nk = nk * n_cells + t
-        kd = kind[k, m, j, i]
-        lev = levels[i]
-        if kd < 0:
-            nlc = nlc * n_levels + lev
-            continue
-        new = lev
-        flat = False
-        if has_b:
-            new = min(cap, max(0, lev - cost + charge[t]))
-            flat = new == 0 and kd != _DONE
-        if prm[0] > 0.5:
-            r = -prm[7] + prm[8] * (new - lev)
-            if kd == _DONE:
-                r += prm[9]
-        else:
-            r = mr[kd]
-            if prm[1] > 0.5:
-                r = prm[2] * r + (1.0 - prm[2]) * harvest[t]
-        if flat:
-            r += prm[6]
-        total += r
-        nlc = nlc * n_levels + new
-    return nk * n_levels**n + nlc, total
 
 
 @nb.njit(cache=True, inline="always")
@@ -260,7 +104,7 @@ def _backward(
                 best = -np.inf
                 best_j = 0
                 for j in range(n_j):
-                    ns, r = _transition(
+                    ns, r = transition(
                         k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm
                     )
                     q = r + value[ns]
@@ -303,7 +147,7 @@ def _forward(
             break
         j = policy[t, s]
         out[t] = j
-        s, _ = _transition(
+        s, _ = transition(
             k, levels, m, j, n_cells, n_levels, new_cell, kind, harvest, charge, mr, prm
         )
     return out
@@ -352,7 +196,7 @@ def joint_dp(
     if n_actions**n > 127:
         raise ScenarioError("too many joint actions for the DP", field=f"{scenario.name}.goals")
     has_b = scenario.battery is not None
-    new_cell, kind = _cell_moves(n, len(tb.cells), n_actions, tb.target, tb.goal, has_b)
+    new_cell, kind = cell_moves(n, len(tb.cells), n_actions, tb.target, tb.goal, has_b)
     policy = np.zeros((scenario.horizon, n_states), dtype=np.int8)
     args = (new_cell, kind, tb.goal, tb.harvest, tb.charge, tb.move_reward, tb.params)
     value = _backward(n, len(tb.cells), tb.levels, n_actions, scenario.horizon, *args, policy)

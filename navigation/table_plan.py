@@ -31,7 +31,7 @@ class TablePlan:
 
     q_seeds: int = 10
     ppo_seeds: int = 1
-    ppo_fraction: float = 0.25
+    ppo_fraction: float = 0.1
     t15_seeds: int = 10
     t15_seeds_big: int = 3
     energy_q_seeds: int = 5

@@ -65,3 +65,19 @@ def test_ppo_trains_with_a_tiny_budget_and_is_evaluated_against_the_optimum(tmp_
         assert mine["total_reward"] <= best["total_reward"] + 1e-9
     again = run_one("grid5-r2", "ppo", True, cache_dir=tmp_path, ppo_timesteps=256)
     assert again["cached"] and again["trials"] == row["trials"]
+
+
+@pytest.mark.parametrize(
+    ("name", "use_eh"),
+    [("grid5-r2", True), ("base1", False), ("energy-grid5-r2", True), ("r3-grid5", True)],
+)
+def test_numba_trainer_gives_the_pure_python_trainers_q_tables_bit_for_bit(name, use_eh):
+    import numpy as np
+
+    from navigation.qlearning import train_qlearning_reference
+
+    sc = get_scenario(name)
+    fast = train_qlearning(sc, use_eh, seed=3, episodes=150)
+    slow = train_qlearning_reference(sc, use_eh, seed=3, episodes=150)
+    assert all(np.array_equal(a.q, b.q) for a, b in zip(fast, slow, strict=True))
+    assert any(a.q.any() for a in fast)
