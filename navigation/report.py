@@ -158,7 +158,13 @@ def write_report(
 
     ``known`` maps names to :class:`Scenario` objects not known by name (scenario files).
     """
-    find = _lookup(known)
+    stored = {}
+    for r in rows:
+        if r["scenario"] not in stored and "scenario" in r.get("extra", {}):
+            from navigation.scenario_file import scenario_from_dict
+
+            stored[r["scenario"]] = scenario_from_dict(r["extra"]["scenario"])
+    find = _lookup({**stored, **(known or {})})
     runs = {(r["scenario"], r["method"], r["eh"]): r for r in rows}
     scenarios = sorted({r["scenario"] for r in rows}, key=lambda s: (_family_rank(s), s))
     lines = ["# Energy-harvesting-aware navigation: results", ""]

@@ -1,7 +1,7 @@
 """One navigation run: build, train (or load from the cache), evaluate (SPEC section 11).
 
 A run is ``(scenario, method, use_eh, seed)`` with ``method`` one of ``qlearning``, ``ppo``,
-``exact``. Its row (see :mod:`navigation.store`) records the build, train and test times of
+``exact``. Its row (stored by :mod:`easdst.bench.studies`) records the build, train and test times of
 Tables 12-13: *build* makes the environment, *train* learns the model (the exact method's
 solve counts as its train time; 0 with ``cached=True`` when a model came from the cache, the
 original training time then sits in ``extra["trained_s"]``), *test* runs the evaluation.
@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +77,21 @@ def _ppo(scenario, use_eh, seed, cache: Path, timesteps: int | None):
     return model, train_s, False, train_s
 
 
+def _override(sc: Scenario, overrides: dict) -> Scenario:
+    """``sc`` with the study config's ``[battery]`` / ``[energy]`` overrides applied."""
+    if overrides.get("battery"):
+        if sc.battery is None:
+            raise ScenarioError(
+                "a [battery] override needs a scenario with a battery",
+                field="battery",
+                fix='use objective = "energy" or energy-* scenarios',
+            )
+        sc = replace(sc, battery=replace(sc.battery, **overrides["battery"]))
+    if overrides.get("energy"):
+        sc = replace(sc, energy=replace(sc.energy, **overrides["energy"]))
+    return sc
+
+
 def run_one(
     scenario: Scenario | str,
     method: str,
@@ -87,13 +103,15 @@ def run_one(
     exact_method: str = "auto",
     cpsat_time_limit: float = 60.0,
     qtable_dir: str | Path | None = None,
+    overrides: dict | None = None,
 ) -> dict:
-    """Build, train and evaluate one run; returns its store row (see :mod:`navigation.store`)."""
+    """Build, train and evaluate one run; returns its store row (see :mod:`easdst.bench.studies`)."""
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    sc = _override(sc, overrides or {})
     if method not in METHODS:
         raise ScenarioError(f"unknown method {method!r}", field="method", fix=", ".join(METHODS))
     cache = Path(cache_dir) if cache_dir else default_cache()
-    extra: dict = {}
+    extra: dict = {"scenario": sc.to_dict()}
     t0 = time.perf_counter()
     GridWorld(sc, use_eh)
     if method == "ppo":

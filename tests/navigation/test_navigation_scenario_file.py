@@ -10,9 +10,9 @@ from pathlib import Path
 import jsonschema
 import pytest
 
+from easdst.bench.studies import navigation_rows as read_runs
 from navigation.scenario import ScenarioError
 from navigation.scenario_file import SCHEMA_PATH, load_scenario, schema_text
-from navigation.store import read_runs
 from tests import paths
 
 EXAMPLE = paths.ROOT / "bench" / "navigation-scenario-example.json"
