@@ -156,7 +156,9 @@ def write_report(
 ) -> Path:
     """Write ``report.md``, ``paths/*.txt`` (every trial) and a few ``paths/*.png``.
 
-    ``known`` maps names to :class:`Scenario` objects not known by name (scenario files).
+    With several seeds per run only the lowest seed's run enters these per-scenario tables
+    and path files (the spread over seeds is :mod:`navigation.tables`' job), and Table 15's
+    ``t15-*`` budget variants are left out of the path files. ``known`` maps names to :class:`Scenario` objects not known by name (scenario files).
     """
     stored = {}
     for r in rows:
@@ -165,6 +167,8 @@ def write_report(
 
             stored[r["scenario"]] = scenario_from_dict(r["extra"]["scenario"])
     find = _lookup({**stored, **(known or {})})
+    first = min((r["seed"] for r in rows), default=0)
+    rows = [r for r in rows if r["seed"] == first or r["method"] == "exact"]
     runs = {(r["scenario"], r["method"], r["eh"]): r for r in rows}
     scenarios = sorted({r["scenario"] for r in rows}, key=lambda s: (_family_rank(s), s))
     lines = ["# Energy-harvesting-aware navigation: results", ""]
@@ -204,7 +208,8 @@ def _write_paths(rows: list[dict], out: Path, pictures: tuple[str, ...], find) -
     out.mkdir(parents=True, exist_ok=True)
     by_scenario: dict[str, list[dict]] = {}
     for r in rows:
-        by_scenario.setdefault(r["scenario"], []).append(r)
+        if not r["scenario"].startswith("t15-"):
+            by_scenario.setdefault(r["scenario"], []).append(r)
     for name, runs in by_scenario.items():
         sc = find(name)
         text = []

@@ -5,6 +5,8 @@
   one run (both EH settings with ``--both``), its trials and a report in DIR.
 - ``easdst navigate study CONFIG.toml -o DIR [--workers N] [--cache DIR]``: a batch study
   through Dask into ``DIR/runs.sqlite`` and ``DIR/report.md``.
+- ``easdst navigate tables DIR/runs.sqlite [-o DIR]``: ``tables.md``, every table of the
+  study beside ours (mean, spread over seeds, verdict; :mod:`navigation.tables`).
 - ``easdst navigate show --scenario base1 [--store DIR/runs.sqlite --method M --eh --start K]
   [-o PNG]``: the grid (and a stored path) as text, or as a PNG.
 """
@@ -129,6 +131,20 @@ def study(
     report = write_report(navigation_rows(db), out)
     (out / "config.json").write_text(json.dumps(plan, indent=1))
     typer.echo(f"{db}, {report} ({time.perf_counter() - t0:.1f} s)")
+
+
+@nav.command("tables")
+def tables(
+    store: Path = typer.Argument(..., help="A navigation study's runs.sqlite."),
+    out: Path = typer.Option(None, "-o", "--out", help="Output directory (default: the store's)."),
+) -> None:
+    """Write tables.md: every table of the study beside ours, with spread and verdicts."""
+    from easdst.bench.studies import navigation_rows
+    from navigation.tables import write_tables
+
+    rows = navigation_rows(store)
+    path = write_tables(rows, out or Path(store).parent)
+    typer.echo(str(path))
 
 
 @nav.command("show")

@@ -71,3 +71,44 @@ def test_quick_study_runs_in_process_into_sqlite(tmp_path):
     assert len(rows) == len(tasks_of(cfg.plan())) == 8
     text = write_report(rows, tmp_path).read_text()
     assert text.count("\n| qlearning | EH |") == 2
+
+
+def test_study_config_runs_every_row_once_per_seed_and_the_exact_once(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        '[study]\nscenarios = ["grid5-r1"]\nmethods = ["qlearning", "exact"]\nseeds = 3\n'
+    )
+    tasks = tasks_of(load_navigation_config(path)[0].plan())
+    q = [t for t in tasks if t["method"] == "qlearning"]
+    assert sorted((t["use_eh"], t["seed"]) for t in q) == [
+        (e, s) for e in (False, True) for s in range(3)
+    ]
+    assert len([t for t in tasks if t["method"] == "exact"]) == 2
+
+
+def test_energy_objective_with_a_battery_override_runs_the_energy_variants(tmp_path):
+    path = tmp_path / "e.toml"
+    path.write_text(
+        '[study]\nscenarios = ["grid5-r1"]\nmethods = ["qlearning", "exact"]\n'
+        'objective = "energy"\nepisodes = 200\n[battery]\ncapacity = 6\ninitial = 4\n'
+    )
+    cfg, text = load_navigation_config(path)
+    tasks = tasks_of(cfg.plan())
+    assert {t["scenario"] for t in tasks} == {"energy-grid5-r1"}
+    assert {t["use_eh"] for t in tasks} == {True}
+    db = run_study(cfg, tmp_path / "out", workers=1, cache_dir=tmp_path / "cache", text=text)
+    rows = navigation_rows(db)
+    assert all(r["extra"]["scenario"]["battery"]["capacity"] == 6 for r in rows)
+    exact = next(r for r in rows if r["method"] == "exact")
+    assert all(max(t["battery"]) <= 6 for t in exact["trials"])
+
+
+def test_a_bad_battery_override_names_the_field(tmp_path):
+    import pytest
+
+    from easdst.bench.engine import ConfigError
+
+    path = tmp_path / "b.toml"
+    path.write_text('[study]\nobjective = "energy"\n[battery]\ncapacity = 0\n')
+    with pytest.raises(ConfigError, match="battery.capacity"):
+        load_navigation_config(path)
