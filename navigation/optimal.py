@@ -38,7 +38,7 @@ import numba as nb
 import numpy as np
 
 from navigation.evaluate import Trial, replay
-from navigation.kernel import cell_moves, tables, transition
+from navigation.kernel import _DONE, Tables, cell_moves, tables, transition
 from navigation.scenario import Cell, Scenario, ScenarioError
 from navigation.world import ACTIONS
 
@@ -239,11 +239,117 @@ def _alone(scenario: Scenario, robot: int) -> Scenario:
     )
 
 
+def _rewards_np(tb: Tables, kind, nc, levels_all):
+    """Vectorised :func:`navigation.kernel.robot_reward` for one robot: arrays over (cell,
+    level) of the next level, the flat flag and the step reward."""
+    prm, mr = tb.params, tb.move_reward
+    new = np.broadcast_to(levels_all[None, :], (len(nc), len(levels_all)))
+    flat = np.zeros(new.shape, dtype=bool)
+    if prm[3] > 0.5:
+        new = np.clip(levels_all - int(prm[5]) + tb.charge[nc][:, None], 0, int(prm[4]))
+        flat = (new == 0) & (kind != _DONE)[:, None]
+    if prm[0] > 0.5:
+        r = -prm[7] + prm[8] * (new - levels_all) + np.where(kind == _DONE, prm[9], 0.0)[:, None]
+    else:
+        r = mr[kind]
+        if prm[1] > 0.5:
+            r = prm[2] * r + (1.0 - prm[2]) * tb.harvest[nc]
+        r = np.broadcast_to(r[:, None], new.shape).astype(float)
+    return new, flat, np.where(flat, r + prm[6], r)
+
+
+def _plan_against(scenario: Scenario, use_eh: bool, robot: int, start, others) -> list | None:
+    """Robot ``robot``'s best plan when the robots of ``others`` (cell-index trajectories,
+    one entry per time 0..H) are moving obstacles it must never block: at time ``t`` it
+    stays off their cells at ``t`` and ``t + 1`` (they move first in a step), so they follow
+    their plans unchanged. ``None`` when no such plan exists from ``start``."""
+    from navigation.kernel import _COLL, _MOVED, _OOB
+
+    tb = tables(_alone(scenario, robot), use_eh)
+    horizon, n_cells, n_levels = scenario.horizon, len(tb.cells), tb.levels
+    forbid = np.zeros((horizon + 2, n_cells), dtype=bool)
+    occupied = np.zeros((horizon + 2, n_cells), dtype=bool)
+    for traj in others:
+        for t in range(horizon + 1):
+            occupied[t, traj[t]] = True
+            forbid[t, traj[t]] = forbid[t, traj[min(t + 1, horizon)]] = True
+    goal = tb.goal[0]
+    levels_all = np.arange(n_levels)
+    value = np.zeros((n_cells, n_levels))
+    policy = np.zeros((horizon, n_cells, n_levels), dtype=np.int64)
+    cells = np.arange(n_cells)
+    for t in range(horizon - 1, -1, -1):
+        best = np.full((n_cells, n_levels), -np.inf)
+        for a in range(4):
+            target = tb.target[:, a]
+            nc = np.where(target >= 0, target, cells)
+            kind = np.where(target == -1, _OOB, np.where(target == -2, _COLL, _MOVED))
+            blocked = (target >= 0) & occupied[t + 1, np.maximum(target, 0)]
+            nc = np.where(blocked, cells, nc)
+            kind = np.where(blocked, _COLL, kind)
+            kind = np.where(nc == goal, _DONE, kind)
+            new, flat, r = _rewards_np(tb, kind, nc, levels_all)
+            stopped = flat | (kind == _DONE)[:, None]
+            cont = np.where(stopped, 0.0, value[nc[:, None], new])
+            q = np.where(forbid[t + 1, nc][:, None], -np.inf, r + cont)
+            better = q > best
+            best = np.where(better, q, best)
+            policy[t] = np.where(better, a, policy[t])
+        live = np.ones((n_cells, n_levels), dtype=bool)
+        live[goal, :] = False
+        if scenario.battery is not None:
+            live[:, 0] = False
+        value = np.where(live, best, 0.0)
+    c, lev = tb.index[tuple(start)], tb.initial
+    if forbid[0, c] or not np.isfinite(value[c, lev]):
+        return None
+    plan = []
+    for t in range(horizon):
+        if c == goal or (scenario.battery is not None and lev == 0):
+            break
+        a = int(policy[t, c, lev])
+        plan.append([a])
+        target = tb.target[c, a]
+        if target >= 0 and not occupied[t + 1, target]:
+            c = int(target)
+        lev = (
+            max(0, min(tb.levels - 1, lev - int(tb.params[5]) + int(tb.charge[c])))
+            if scenario.battery
+            else 0
+        )
+    return plan
+
+
+def _trajectory(scenario: Scenario, use_eh: bool, robot: int, start, plan) -> list[int]:
+    """Cell indices of ``robot`` at times 0..H when it follows ``plan`` alone."""
+    alone = _alone(scenario, robot)
+    trial = replay(alone, use_eh, [start], plan)
+    index = {c: i for i, c in enumerate(scenario.free_cells())}
+    path = [index[tuple(c)] for c in trial.paths[0]]
+    return path + [path[-1]] * (scenario.horizon + 1 - len(path))
+
+
+def prioritized_plan(scenario: Scenario, use_eh: bool, start) -> list[list[int]] | None:
+    """Joint actions of prioritized planning: robot 0 alone, then each robot against the
+    trajectories of those before it (:func:`_plan_against`); ``None`` if one has no plan."""
+    plans, trajs = [], []
+    for i in range(scenario.n_robots):
+        plan = _plan_against(scenario, use_eh, i, start[i], trajs)
+        if plan is None:
+            return None
+        plans.append(plan)
+        trajs.append(_trajectory(scenario, use_eh, i, start[i], plan))
+    steps = max(len(p) for p in plans)
+    return [[p[t][0] if t < len(p) else 0 for p in plans] for t in range(steps)]
+
+
 def bounds(scenario: Scenario, use_eh: bool, starts) -> list[dict]:
     """Lower and upper bounds on the joint optimum per start (see the module docstring).
 
-    Returns per start ``{"lb", "ub", "actions"}``: ``actions`` replay to ``lb`` (the robots'
-    separate optimal plans executed together), ``ub`` sums the relaxed single-robot optima.
+    Returns per start ``{"lb", "ub", "actions"}``: ``actions`` replay to ``lb``, the better
+    of two joint plans (the robots' separate optimal plans executed together, and
+    prioritized planning, :func:`prioritized_plan`); ``ub`` sums the relaxed single-robot
+    optima.
     """
     n = scenario.n_robots
     alone = [_alone(scenario, i) for i in range(n)]
@@ -254,8 +360,12 @@ def bounds(scenario: Scenario, use_eh: bool, starts) -> list[dict]:
             ub += joint_dp(alone[i], use_eh, [(start[i],)], n_actions=5)[0][0]
             plans.append(joint_dp(alone[i], use_eh, [(start[i],)])[0][1])
         steps = max(len(p) for p in plans)
-        actions = [[p[t][0] if t < len(p) else 0 for p in plans] for t in range(steps)]
-        lb = replay(scenario, use_eh, start, actions).total_reward
+        candidates = [[[p[t][0] if t < len(p) else 0 for p in plans] for t in range(steps)]]
+        prioritized = prioritized_plan(scenario, use_eh, start)
+        if prioritized is not None:
+            candidates.append(prioritized)
+        scored = [(replay(scenario, use_eh, start, acts).total_reward, acts) for acts in candidates]
+        lb, actions = max(scored, key=lambda x: x[0])
         out.append({"lb": lb, "ub": ub, "actions": actions})
     return out
 

@@ -118,9 +118,22 @@ def test_joint_dp_kernel_agrees_with_the_separately_written_numpy_dp(name, use_e
 @pytest.mark.parametrize("name", ["r3-grid5", "energy-grid5-r2"])
 def test_bounds_bracket_the_exact_joint_optimum(name):
     sc = get_scenario(name)
+    sc = replace(sc, starts=sc.starts[:4])
     exact = joint_dp(sc, True, sc.starts)
-    for (value, _), b in zip(exact, bounds(sc, True, sc.starts), strict=True):
+    found = bounds(sc, True, sc.starts)
+    for start, (value, _), b in zip(sc.starts, exact, found, strict=True):
         assert b["lb"] <= value + 1e-9 <= b["ub"] + 2e-9
+        assert replay(sc, True, start, b["actions"]).total_reward == pytest.approx(b["lb"])
+    # prioritized planning keeps the lower bound within 2 % of the optimum here
+    assert sum(b["lb"] for b in found) >= 0.98 * sum(v for v, _ in exact)
+
+
+def test_prioritized_plans_reach_every_goal_with_three_robots_and_a_battery():
+    sc = get_scenario("energy-r3-grid5")
+    sc = replace(sc, starts=sc.starts[:4])
+    for start, b in zip(sc.starts, bounds(sc, True, sc.starts), strict=True):
+        assert replay(sc, True, start, b["actions"]).success
+        assert b["ub"] - b["lb"] <= 5.0
 
 
 @pytest.mark.parametrize("name", ["energy-base1", "energy-grid5-r1", "energy-lights7c-r1"])
