@@ -325,14 +325,15 @@ def _trajectory(scenario: Scenario, use_eh: bool, robot: int, start, plan) -> li
     alone = _alone(scenario, robot)
     trial = replay(alone, use_eh, [start], plan)
     index = {c: i for i, c in enumerate(scenario.free_cells())}
-    path = [index[tuple(c)] for c in trial.paths[0]]
+    path = [index[(int(c[0]), int(c[1]))] for c in trial.paths[0]]
     return path + [path[-1]] * (scenario.horizon + 1 - len(path))
 
 
 def prioritized_plan(scenario: Scenario, use_eh: bool, start) -> list[list[int]] | None:
     """Joint actions of prioritized planning: robot 0 alone, then each robot against the
     trajectories of those before it (:func:`_plan_against`); ``None`` if one has no plan."""
-    plans, trajs = [], []
+    plans: list[list[list[int]]] = []
+    trajs: list[list[int]] = []
     for i in range(scenario.n_robots):
         plan = _plan_against(scenario, use_eh, i, start[i], trajs)
         if plan is None:
