@@ -117,12 +117,24 @@ def _cell(s: dict, digits: int = 2) -> str:
     return f"{_fmt(s['mean'], digits)} ± {_fmt(s['sd'], digits)} [{_fmt(s['min'], digits)}, {_fmt(s['max'], digits)}]"
 
 
-def _reasons(key, src: Row, runs: list[dict], path_ok: bool, eh_ok: bool, fail_ok: bool) -> str:
-    table, name, method, _ = key
+def _reasons(
+    key, src: Row, runs: list[dict], path_ok: bool, eh_ok: bool, fail_ok: bool, exact
+) -> str:
+    table, name, method, eh = key
     if path_ok and eh_ok and fail_ok:
         return ""
     reasons = []
     sc = get_scenario(name)
+    if not path_ok and src.successes and not eh and exact:
+        opt = exact[0]["avg_path_length"]
+        mean = statistics.fmean(
+            [r["avg_path_length"] for r in runs if r["successes"]] or [math.nan]
+        )
+        if abs(mean - opt) < 0.05 and src.path > opt:
+            reasons.append(
+                f"ours is the shortest path (the exact optimum's, {opt:.2f}); the study's "
+                f"learner was {src.path - opt:.2f} steps longer"
+            )
     if not eh_ok and src.successes:
         hits = []
         for a, b in CANDIDATE_EH:
@@ -160,7 +172,9 @@ def comparison_rows(rows: list[dict]) -> list[dict]:
         harvest = spread([r["avg_eh"] for r in mine if r["successes"]])
         reward = spread([r["avg_reward"] for r in mine if r["successes"]])
         fail_ok = inside(src.failures, fails, 0.5)
-        if src.successes == 0:  # nothing to average: the study's path and EH print as 0
+        if not mine:
+            path_ok = eh_ok = fail_ok = False
+        elif src.successes == 0:  # nothing to average: the study's path and EH print as 0
             path_ok = eh_ok = path["n"] == 0
         else:
             path_ok, eh_ok = inside(src.path, path, 0.25), inside(src.eh, harvest, 0.05)
@@ -177,7 +191,11 @@ def comparison_rows(rows: list[dict]) -> list[dict]:
                 "harvest": harvest,
                 "reward": reward,
                 "verdict": {"failures": fail_ok, "path": path_ok, "eh": eh_ok},
-                "reason": _reasons(key, src, mine, path_ok, eh_ok, fail_ok) if mine else "not run",
+                "reason": (
+                    _reasons(key, src, mine, path_ok, eh_ok, fail_ok, runs.get((name, "exact", eh)))
+                    if mine
+                    else "not run"
+                ),
             }
         )
     return out
@@ -423,8 +441,10 @@ def energy_section(rows: list[dict]) -> list[str]:
         trials = [_trial(t) for t in exact["trials"]]
         det = detour_rows(sc, trials)
         study = runs.get((name.removeprefix("energy-"), "exact", True), [None])[0]
-        status = set(exact["extra"].get("status", []))
-        ref = "exact DP" if status == {"optimal"} else "bounds (lb plan)"
+        statuses = exact["extra"].get("status", [])
+        proven = sum(st == "optimal" for st in statuses)
+        ref = "exact DP" if exact["extra"].get("solver") == "dp" else f"bounds ({proven}/10 proven)"
+        key = "claimed" if exact["extra"].get("solver") == "dp" else "upper"
         ls = [d["LS"] for d in det if d["LS"] is not None]
         extra = [d["L"] - d["LS"] for d in det if d["LS"] is not None and d["reached"]]
         pays = [d["pays"] for d in det if d["pays"] is not None]
@@ -442,7 +462,7 @@ def energy_section(rows: list[dict]) -> list[str]:
                     str(max(extra)) if extra else "-",
                     f"{sum(pays)}/{len(pays)}",
                     str(any(d["meet"] for d in det)),
-                    *_learner_cells(runs, name, True, exact),
+                    *_learner_cells(runs, name, True, exact, key),
                 ]
             )
             + " |"
@@ -482,8 +502,31 @@ def three_robot_section(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+CSV_COLUMNS = (
+    "scenario", "method", "eh", "seed", "failures", "successes", "avg_path_length", "avg_eh",
+    "avg_reward", "mean_total_reward", "train_s", "cached",
+)  # fmt: skip
+
+
+def write_csv(rows: list[dict], path) -> None:
+    """One line per run with its summary metrics (the compact companion of the store)."""
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([*CSV_COLUMNS, "flat", "trained_s", "solver"])
+        for r in rows:
+            flat = sum(sum(t.get("flat", [])) for t in r["trials"])
+            extra = r.get("extra", {})
+            w.writerow(
+                [r[c] for c in CSV_COLUMNS]
+                + [flat, extra.get("trained_s", ""), extra.get("solver", "")]
+            )
+
+
 def write_tables(rows: list[dict], out, header: list[str] | None = None):
-    """Write ``tables.md`` (every table of the study, then the additions); returns its path."""
+    """Write ``tables.md`` (every table of the study, then the additions) and ``runs.csv``;
+    returns the path of ``tables.md``."""
     from pathlib import Path
 
     lines = ["# Navigation: every table of the study, with spread and verdicts", ""]
@@ -493,4 +536,5 @@ def write_tables(rows: list[dict], out, header: list[str] | None = None):
     path = Path(out) / "tables.md"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
+    write_csv(rows, Path(out) / "runs.csv")
     return path

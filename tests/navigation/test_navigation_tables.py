@@ -69,3 +69,24 @@ def test_the_plan_runs_every_study_row_with_the_promised_seeds():
         get_scenario("base1").train.ppo_timesteps * plan.ppo_fraction
     )
     assert replace(plan, ppo_seeds=2) != plan
+
+
+def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
+    from navigation.tables import write_tables
+
+    rows = [run_one("energy-grid5-r1", "exact", True)]
+    rows += [
+        run_one("energy-grid5-r1", "qlearning", True, seed=s, cache_dir=tmp_path, episodes=300)
+        for s in range(2)
+    ]
+    rows += [
+        run_one("grid5-r1", m, e, cache_dir=tmp_path)
+        for m in ("qlearning", "exact")
+        for e in (False, True)
+    ]
+    text = write_tables(rows, tmp_path).read_text()
+    for table in (11, 14, 15, 17, 18, 19, 20):
+        assert f"Table {table}" in text or f"Tables {table}" in text
+    line = next(x for x in text.splitlines() if x.startswith("| energy-grid5-r1 |"))
+    assert "exact DP | 10/10" in line and "10/10 | False" in line  # reached; every detour pays
+    assert (tmp_path / "runs.csv").read_text().count("\n") == len(rows) + 1
