@@ -86,7 +86,14 @@ def _random_actions(rng, n, steps):
 
 
 @pytest.mark.parametrize(
-    "name", ["grid5-r2", "energy-grid5-r1", "energy-grid5-r2", "energy-r3-grid5", "r3-grid5"]
+    "name",
+    [
+        "grid5-r2",
+        "energy-grid5-r1",
+        "energy-grid5-r2",
+        pytest.param("energy-r3-grid5", marks=pytest.mark.slow),
+        "r3-grid5",
+    ],
 )
 def test_dp_value_of_random_plans_equals_the_environment_replay(name):
     """The kernel's step rule is the environment's: a fixed plan's value, computed by the
@@ -115,6 +122,7 @@ def test_joint_dp_kernel_agrees_with_the_separately_written_numpy_dp(name, use_e
     assert [v for v, _ in new] == pytest.approx([v for v, _ in old], abs=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["r3-grid5", "energy-grid5-r2"])
 def test_bounds_bracket_the_exact_joint_optimum(name):
     sc = get_scenario(name)
