@@ -135,7 +135,9 @@ def _reasons(
                 f"ours is the shortest path (the exact optimum's, {opt:.2f}); the study's "
                 f"learner was {src.path - opt:.2f} steps longer"
             )
-    if not eh_ok and src.successes:
+    if not any(r["successes"] for r in runs):
+        reasons.append("every start failed in every seed: nothing to compare")
+    elif not eh_ok and src.successes:
         hits = []
         for a, b in CANDIDATE_EH:
             if (a, b) == (sc.reward.reward_eh, sc.reward.eh_power):
