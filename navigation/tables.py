@@ -428,9 +428,11 @@ def energy_section(rows: list[dict]) -> list[str]:
         "its mean path `L` and the study-reward optimum's mean path (EH on) for contrast; "
         "`L0` the plain shortest path (BFS), `LS` the shortest path that never runs flat; "
         "`max L-LS` the longest detour, which must be paid for by the energy it leaves at the "
-        "goal, `c (L - LS) <= v (B - BS)` (`pays`: per robot and start; for two robots "
-        "the robots' S paths may meet, then the per-robot check may legitimately fail and "
-        "`meet` says so).",
+        "goal, `c (L - LS) <= v (B - BS)` (`pays`: per robot and start, then summed over the "
+        "robots of each start whose S paths do not meet; with several robots only the sum "
+        "is implied by optimality: the joint optimum may lengthen one robot's path to "
+        "shorten another's; `meet`: some start's S paths meet, where neither check is "
+        "implied).",
         "",
         "| Scenario | Reference | Opt succ | Opt L | Study-reward opt L | L0 | LS | max L-LS | Pays | S paths meet | Q-learning | PPO |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -450,6 +452,14 @@ def energy_section(rows: list[dict]) -> list[str]:
         ls = [d["LS"] for d in det if d["LS"] is not None]
         extra = [d["L"] - d["LS"] for d in det if d["LS"] is not None and d["reached"]]
         pays = [d["pays"] for d in det if d["pays"] is not None]
+        c, v = sc.energy.step_cost, sc.energy.energy_value
+        totals = []  # per start whose S paths do not meet: the summed inequality
+        for k in {d["start"] for d in det}:
+            ds = [d for d in det if d["start"] == k]
+            if any(d["meet"] or d["LS"] is None or not d["reached"] for d in ds):
+                continue
+            lhs = sum(c * (d["L"] - d["LS"]) for d in ds)
+            totals.append(lhs <= sum(v * (d["B"] - d["BS"]) for d in ds) + 1e-9)
         lines.append(
             "| "
             + " | ".join(
@@ -462,7 +472,7 @@ def energy_section(rows: list[dict]) -> list[str]:
                     _fmt(statistics.fmean([d["L0"] for d in det])),
                     _fmt(statistics.fmean(ls)) if ls else "-",
                     str(max(extra)) if extra else "-",
-                    f"{sum(pays)}/{len(pays)}",
+                    f"{sum(pays)}/{len(pays)} robots, {sum(totals)}/{len(totals)} starts",
                     str(any(d["meet"] for d in det)),
                     *_learner_cells(runs, name, True, exact, key),
                 ]

@@ -88,5 +88,5 @@ def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
     for table in (11, 14, 15, 17, 18, 19, 20):
         assert f"Table {table}" in text or f"Tables {table}" in text
     line = next(x for x in text.splitlines() if x.startswith("| energy-grid5-r1 |"))
-    assert "exact DP | 10/10" in line and "10/10 | False" in line  # reached; every detour pays
+    assert "exact DP | 10/10" in line and "10/10 robots, 10/10 starts | False" in line
     assert (tmp_path / "runs.csv").read_text().count("\n") == len(rows) + 1
