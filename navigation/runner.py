@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from navigation.cases import family_of, get_scenario
 from navigation.evaluate import rollout, summarise
 from navigation.optimal import optimal_trials
-from navigation.qlearning import QAgent, train_qlearning
+from navigation.qlearning import QAgent, levels_of, q_policy, train_qlearning
 from navigation.scenario import Scenario, ScenarioError
 from navigation.world import GridWorld
 
@@ -49,7 +50,7 @@ def _qlearning(scenario, use_eh, seed, cache: Path, episodes: int | None):
     npy, meta = base.with_suffix(".npy"), base.with_suffix(".json")
     if npy.exists() and meta.exists():
         tables = np.load(npy)
-        agents = [QAgent(scenario.size, table=t) for t in tables]
+        agents = [QAgent(scenario.size, table=t, levels=levels_of(scenario)) for t in tables]
         return agents, 0.0, True, json.loads(meta.read_text())["train_s"]
     t0 = time.perf_counter()
     agents = train_qlearning(scenario, use_eh, seed=seed, episodes=episodes)
@@ -76,6 +77,21 @@ def _ppo(scenario, use_eh, seed, cache: Path, timesteps: int | None):
     return model, train_s, False, train_s
 
 
+def _override(sc: Scenario, overrides: dict) -> Scenario:
+    """``sc`` with the study config's ``[battery]`` / ``[energy]`` overrides applied."""
+    if overrides.get("battery"):
+        if sc.battery is None:
+            raise ScenarioError(
+                "a [battery] override needs a scenario with a battery",
+                field="battery",
+                fix='use objective = "energy" or energy-* scenarios',
+            )
+        sc = replace(sc, battery=replace(sc.battery, **overrides["battery"]))
+    if overrides.get("energy"):
+        sc = replace(sc, energy=replace(sc.energy, **overrides["energy"]))
+    return sc
+
+
 def run_one(
     scenario: Scenario | str,
     method: str,
@@ -84,16 +100,18 @@ def run_one(
     cache_dir: str | Path | None = None,
     episodes: int | None = None,
     ppo_timesteps: int | None = None,
-    exact_method: str = "dp",
+    exact_method: str = "auto",
     cpsat_time_limit: float = 60.0,
     qtable_dir: str | Path | None = None,
+    overrides: dict | None = None,
 ) -> dict:
     """Build, train and evaluate one run; returns its store row (see :mod:`easdst.bench.studies`)."""
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    sc = _override(sc, overrides or {})
     if method not in METHODS:
         raise ScenarioError(f"unknown method {method!r}", field="method", fix=", ".join(METHODS))
     cache = Path(cache_dir) if cache_dir else default_cache()
-    extra: dict = {}
+    extra: dict = {"scenario": sc.to_dict()}
     t0 = time.perf_counter()
     GridWorld(sc, use_eh)
     if method == "ppo":
@@ -113,9 +131,7 @@ def run_one(
                 sc, use_eh, seed, cache, episodes
             )
 
-            def policy(world):
-                return [a.ranked_actions(world.positions[i]) for i, a in enumerate(agents)]
-
+            policy = q_policy(agents)
             if qtable_dir is not None:
                 Path(qtable_dir).mkdir(parents=True, exist_ok=True)
                 name = f"{sc.name}-{'eh' if use_eh else 'noeh'}.npy"

@@ -5,6 +5,8 @@
   one run (both EH settings with ``--both``), its trials and a report in DIR.
 - ``easdst navigate study CONFIG.toml -o DIR [--workers N] [--cache DIR]``: a batch study
   through Dask into ``DIR/runs.sqlite`` and ``DIR/report.md``.
+- ``easdst navigate tables DIR/runs.sqlite [-o DIR]``: ``tables.md``, every table of the
+  study beside ours (mean, spread over seeds, verdict; :mod:`navigation.tables`).
 - ``easdst navigate show --scenario base1 [--store DIR/runs.sqlite --method M --eh --start K]
   [-o PNG]``: the grid (and a stored path) as text, or as a PNG.
 """
@@ -27,19 +29,23 @@ nav = typer.Typer(
 
 @nav.command("list")
 def list_scenarios() -> None:
-    """List the Table 10 scenarios."""
-    from navigation.cases import table10_scenarios
+    """List the named scenarios (Table 10, Table 14, three robots, energy-aware variants)."""
+    from navigation.cases import all_scenarios
 
-    for name, sc in table10_scenarios().items():
+    for name, sc in all_scenarios().items():
+        battery = f" battery={sc.battery.initial}/{sc.battery.capacity}" if sc.battery else ""
         typer.echo(
-            f"{name:14s} {sc.size}x{sc.size} robots={sc.n_robots} lights={len(sc.lights)} "
-            f"w={sc.reward_weight} range={sc.eh_range} episodes={sc.train.episodes} ppo={sc.train.ppo_timesteps}"
+            f"{name:22s} {sc.size}x{sc.size} robots={sc.n_robots} lights={len(sc.lights)} "
+            f"w={sc.reward_weight} range={sc.eh_range} episodes={sc.train.episodes} "
+            f"ppo={sc.train.ppo_timesteps} objective={sc.objective}{battery}"
         )
 
 
 @nav.command("run")
 def run(
-    scenario: str = typer.Option("base1", help="Table 10 scenario name (see `navigate list`)."),
+    scenario: str = typer.Option(
+        "base1", help="A scenario name (see `navigate list`) or a scenario file FILE.json."
+    ),
     method: str = typer.Option(
         "qlearning", help="qlearning, ppo or exact.", callback=choice("qlearning", "ppo", "exact")
     ),
@@ -53,23 +59,33 @@ def run(
         0, help="Override the PPO timesteps (0: the scenario's).", min=0, max=100_000_000
     ),
     exact: str = typer.Option(
-        "dp", help="Two-robot optimum: dp or cpsat.", callback=choice("dp", "cpsat")
+        "auto",
+        help="Reference: auto, dp, bounds or cpsat.",
+        callback=choice("auto", "dp", "bounds", "cpsat"),
     ),
     cache: Path = typer.Option(None, help="Model cache (default ~/.cache/easdst/navigation)."),
     out: Path = typer.Option(Path("nav-out"), "-o", "--out", help="Output directory."),
 ) -> None:
-    """Train and evaluate one method on one scenario; with the exact optimum for the gap."""
+    """Train and evaluate one method on one scenario; with the exact optimum for the gap.
+
+    ``--scenario FILE.json`` runs a grid of one's own (JSON Schema:
+    ``navigation/scenario.schema.json``); a malformed file exits 2 naming the field.
+    """
     from easdst.bench.studies import add_navigation_run, navigation_rows
+    from navigation.cases import get_scenario
     from navigation.report import write_report
     from navigation.runner import run_one
 
+    sc = get_scenario(scenario)  # a bad name or file fails here, before any output
+    if sc.objective == "energy":
+        both = False  # the energy objective always counts the battery's energy
     settings = (False, True) if both else (eh,)
     methods = [method] if method == "exact" else [method, "exact"]
     for m in methods:
         for e in settings:
             t0 = time.perf_counter()
             row = run_one(
-                scenario,
+                sc,
                 m,
                 e,
                 seed=seed,
@@ -81,11 +97,11 @@ def run(
             )
             add_navigation_run(out / "runs.sqlite", row)
             typer.echo(
-                f"{scenario} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
+                f"{sc.name} {m} {'EH' if e else 'no EH'}: {row['successes']}/{row['successes'] + row['failures']} "
                 f"successes, path {row['avg_path_length']:.2f}, EH {row['avg_eh']:.2f}, "
                 f"mean reward {row['mean_total_reward']:.3f} ({time.perf_counter() - t0:.2f} s)"
             )
-    report = write_report(navigation_rows(out / "runs.sqlite"), out)
+    report = write_report(navigation_rows(out / "runs.sqlite"), out, known={sc.name: sc})
     typer.echo(f"report: {report}")
 
 
@@ -131,9 +147,23 @@ def study(
     typer.echo(f"{db}, {report} ({time.perf_counter() - t0:.1f} s)")
 
 
+@nav.command("tables")
+def tables(
+    store: Path = typer.Argument(..., help="A navigation study's runs.sqlite."),
+    out: Path = typer.Option(None, "-o", "--out", help="Output directory (default: the store's)."),
+) -> None:
+    """Write tables.md: every table of the study beside ours, with spread and verdicts."""
+    from easdst.bench.studies import navigation_rows
+    from navigation.tables import write_tables
+
+    rows = navigation_rows(store)
+    path = write_tables(rows, out or Path(store).parent)
+    typer.echo(str(path))
+
+
 @nav.command("show")
 def show(
-    scenario: str = typer.Option("base1", help="Table 10 scenario name."),
+    scenario: str = typer.Option("base1", help="A scenario name or a scenario file FILE.json."),
     store: Path = typer.Option(None, help="A runs.sqlite to take a path from."),
     method: str = typer.Option("qlearning", help="Method of the stored path."),
     eh: bool = typer.Option(True, "--eh/--no-eh", help="EH setting of the stored path."),
@@ -161,7 +191,7 @@ def show(
         match = [
             r
             for r in navigation_rows(store)
-            if (r["scenario"], r["method"], r["eh"]) == (scenario, method, eh)
+            if (r["scenario"], r["method"], r["eh"]) == (sc.name, method, eh)
         ]
         if not match:
             raise ScenarioError(f"no {method} run with eh={eh} for {scenario}", file=str(store))
