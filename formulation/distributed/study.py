@@ -121,14 +121,6 @@ class SwarmStudyConfig(_Block):
     :class:`~formulation.distributed.algorithm.MethodConfig` fields shared by every method."""
 
     name: str = "swarm"
-
-    @field_validator("name")
-    @classmethod
-    def _plain_name(cls, name: str) -> str:
-        if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
-            raise ValueError(f"{name!r} is not a plain name (no path separators)")
-        return name
-
     methods: list[tuple[str, ...]] = Field(
         default_factory=lambda: [tuple(m) for m in DEFAULT_METHODS]
     )
@@ -136,6 +128,13 @@ class SwarmStudyConfig(_Block):
     centralised: CentralisedBlock = Field(default_factory=CentralisedBlock)
     algorithm: dict[str, Any] = Field(default_factory=dict)
     sweep: SweepBlock = Field(default_factory=SweepBlock)
+
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, name: str) -> str:
+        if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
+            raise ValueError(f"{name!r} is not a plain name (no path separators)")
+        return name
 
     @model_validator(mode="after")
     def _known_algorithm_keys(self) -> SwarmStudyConfig:
