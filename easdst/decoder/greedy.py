@@ -11,7 +11,7 @@ that finish it no earlier than the previous order's completion is taken, when th
 The assignment found is the particle that the decoder turns into exactly the same schedule.
 
 It is the registry's ``greedy`` solver (:mod:`heuristics.greedy`), the default warm start of the
-heuristics and the start plan of the exact models (:func:`formulation.common.start_plan`).
+heuristics and the start plan of the exact models (:func:`formulation.common.initial_plan`).
 """
 
 from __future__ import annotations
