@@ -396,12 +396,18 @@ class StudyStore(RunStore):
     """
     JSON_COLUMNS = frozenset({"data"})
 
+    def _config_hash(self) -> str | None:
+        """The store's config hash, read from ``meta`` once (it is set before any row)."""
+        if getattr(self, "_hash", None) is None:
+            self._hash = self.meta().get("config_hash")
+        return self._hash
+
     def put(self, key: str, phase: str, data: dict[str, Any], *, status: str = "ok") -> None:
         row = {
             "key": key,
             "phase": phase,
             "status": status,
-            "config_hash": self.meta().get("config_hash"),
+            "config_hash": self._config_hash(),
             "worker": data.get("worker") if isinstance(data, dict) else None,
             "data": data,
         }
