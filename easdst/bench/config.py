@@ -13,6 +13,16 @@ variants (EA/EU), the runs per point, the time limits and the reference policy. 
     time_limit = 10.0        # seconds (wall-clock cap)
     params = { max_deterministic_time = 10.0 }   # passed to the solver as params
     known = "instances/optima/small.json"       # optional: proven optima to reuse
+    # or, instead of solver/time_limit/params, a chain (each warm-started by the best so far)
+    # and the bound ladder:
+    # bounds = true
+    # bounds_time_limit = 10.0
+    # [[reference.chain]]
+    # solver = "ig"
+    # time_limit = 20.0
+    # [[reference.chain]]
+    # solver = "lbbd"
+    # time_limit = 60.0
 
     [[instances]]
     preset = "paper-a"       # easdst.generate presets
@@ -135,15 +145,28 @@ class AlgorithmSpec:
 
 
 @dataclass(frozen=True)
+class ChainStep:
+    """One solver of the reference chain: a registry solver, its wall-clock budget and params."""
+
+    solver: str
+    time_limit: float | None = 10.0
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
 class ReferencePolicy:
-    """How each instance's reference is computed (SPEC section 7).
+    """How each instance's reference is computed (SPEC section 7, :mod:`easdst.bench.reference`).
 
     ``solver`` is an exact solver (``cpsat``, ``milp``, ...) or ``none``; ``time_limit`` its
     wall-clock budget in seconds; ``params`` are passed to it (CP-SAT: a deterministic time
     limit makes the reference reproducible across machines, see :mod:`easdst.bench.reference`).
-    ``warm_start`` gives the exact solver the greedy schedule as a hint. ``known`` is a file of
-    proven optima (``python -m formulation.optima``): an (instance, variant) found there with
-    the same compiled digest takes that optimum instead of a new solve.
+    ``chain`` replaces that single solver by several (``[[reference.chain]]``), run in order,
+    each warm-started with the best schedule found so far. ``warm_start`` computes the greedy
+    schedule first (a source of its own and the first hint). ``bounds`` runs the bound ladder
+    (:func:`formulation.bounds.bound_ladder`) with ``bounds_time_limit`` seconds for its
+    optional rungs. ``known`` is a file of proven optima (``python -m formulation.optima``): an
+    (instance, variant) found there with the same compiled digest takes that optimum instead
+    of a new solve.
     """
 
     solver: str = "none"
@@ -152,10 +175,38 @@ class ReferencePolicy:
     workers: int = 1
     warm_start: bool = True
     known: str | None = None
+    chain: tuple[ChainStep, ...] = ()
+    bounds: bool = False
+    bounds_time_limit: float | None = 10.0
 
     @property
     def enabled(self) -> bool:
-        return self.solver.lower() != "none"
+        return bool(self.steps()) or self.bounds
+
+    def steps(self) -> tuple[ChainStep, ...]:
+        """The solvers to run, in order: the chain, else the single ``solver`` (if any)."""
+        if self.chain:
+            return self.chain
+        if self.solver.lower() == "none":
+            return ()
+        return (ChainStep(self.solver, self.time_limit, dict(self.params)),)
+
+    @property
+    def label(self) -> str:
+        """The ``refs.solver`` text: the single solver's name, or the chain joined by ``>``."""
+        names = [s.solver for s in self.steps()] + (["bounds"] if self.bounds else [])
+        return ">".join(names) or "none"
+
+    def normalised(self) -> dict[str, Any]:
+        """The policy as hashed; new fields left at their defaults stay out, so the digest of
+        every config written before the chain existed is unchanged."""
+        data = asdict(self)
+        data["known"] = Path(self.known).name if self.known else None
+        if not self.chain:
+            del data["chain"]
+        if not self.bounds:
+            del data["bounds"], data["bounds_time_limit"]
+        return data
 
 
 @dataclass(frozen=True)
@@ -230,10 +281,7 @@ class BenchConfig:
             "algorithms": [
                 {**asdict(a), "variants": [v.label() for v in a.variants]} for a in self.algorithms
             ],
-            "reference": {
-                **asdict(self.reference),
-                "known": Path(self.reference.known).name if self.reference.known else None,
-            },
+            "reference": self.reference.normalised(),
             "paper_reference": self.paper_reference,
         }
 
@@ -338,6 +386,14 @@ class AlgorithmBlock(_Block):
     time_limit: Seconds = None
 
 
+class ChainBlock(_Block):
+    """One ``[[reference.chain]]`` table (:class:`ChainStep`)."""
+
+    solver: str
+    time_limit: Seconds = 10.0
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
 class ReferenceBlock(_Block):
     """The ``[reference]`` table (:class:`ReferencePolicy`)."""
 
@@ -347,6 +403,9 @@ class ReferenceBlock(_Block):
     workers: Count = 1
     warm_start: bool = True
     known: str | None = None
+    chain: list[ChainBlock] = Field(default_factory=list)
+    bounds: bool = False
+    bounds_time_limit: Seconds = 10.0
 
 
 class ReportBlock(_Block):
@@ -598,6 +657,13 @@ def _algorithms(
 
 def _reference(block: ReferenceBlock, file: str | None, base: Path) -> ReferencePolicy:
     if block.solver.lower() != "none":
+        if block.chain:
+            raise ConfigError(
+                "give either a single solver or a chain, not both",
+                file=file,
+                field="reference.solver",
+                fix="drop `solver` (and its time_limit/params) or the [[reference.chain]] tables",
+            )
         _checked_solver(
             block.solver, dict(block.params), file, "reference", fix='use "cpsat", "milp" or "none"'
         )
@@ -608,7 +674,28 @@ def _reference(block: ReferenceBlock, file: str | None, base: Path) -> Reference
         workers=block.workers,
         warm_start=block.warm_start,
         known=_known_path(block.known, file, base),
+        chain=_chain(block.chain, file),
+        bounds=block.bounds,
+        bounds_time_limit=block.bounds_time_limit,
     )
+
+
+def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
+    """The ``[[reference.chain]]`` solvers, each checked by the registry; no solver twice (its
+    name is the source's key in the store)."""
+    out: list[ChainStep] = []
+    for i, block in enumerate(blocks):
+        where = f"reference.chain[{i}]"
+        _checked_solver(block.solver, dict(block.params), file, where)
+        if block.solver in [s.solver for s in out]:
+            raise ConfigError(
+                f"solver {block.solver!r} appears twice in the chain",
+                file=file,
+                field=f"{where}.solver",
+                fix="list each solver once (give it the larger budget)",
+            )
+        out.append(ChainStep(block.solver, block.time_limit, dict(block.params)))
+    return tuple(out)
 
 
 def _known_path(value: Any, file: str | None, base: Path) -> str | None:

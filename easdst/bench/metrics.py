@@ -8,8 +8,12 @@ Conventions:
 * A **point** is (population group, algorithm, variant, N, M). With several instances per
   point (several generator seeds), ORE/ARE/WRE are computed per instance over its runs
   (Eq 32-34) and averaged over the instances.
-* **True reference** (:func:`easdst.bench.reference.true_reference`): the proven optimum, else
-  the best known makespan over the exact solver and every run of the store.
+* **True reference** (:func:`easdst.bench.reference.true_reference`): the best known makespan
+  over the reference sources (greedy, the chain of solvers) and every run of the store, with
+  who found it, the best valid bound (rungs of the bound ladder, solvers' bounds, the EU
+  variant's for EA) with where it came from, and the **certified gap** (best known - best
+  bound) / best known in %, 0 where proven. Every ORE/ARE/WRE row carries the mean certified
+  gap of its references (``ref_gap``) beside it.
 * **Paper mode** (Tables 2-3 of the source): the reference is the best of GA's runs on the
   same instance, variant and population group ("GA's optimal solution is considered as the
   reference"), so GA's ORE is 0 by construction.
@@ -29,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from easdst.bench.reference import Reference, true_reference
-from easdst.bench.store import ReferenceRow
+from easdst.bench.store import ReferenceRow, SourceRow
 from easdst.metrics import gap_to_bound, relative_errors
 
 POINT = ["group", "algorithm", "setting", "variant", "energy", "n_robots", "n_tasks"]
@@ -54,21 +58,25 @@ def runs_frame(runs: list[dict[str, Any]], instances: list[dict[str, Any]]) -> p
 
 
 def attach_references(
-    df: pd.DataFrame, refs: dict[tuple[str, str], ReferenceRow], paper_solver: str = "ga"
+    df: pd.DataFrame,
+    refs: dict[tuple[str, str], ReferenceRow],
+    paper_solver: str = "ga",
+    sources: dict[tuple[str, str], list[SourceRow]] | None = None,
 ) -> pd.DataFrame:
-    """Add ``ref``, ``ref_bound``, ``ref_proven``, ``ref_source`` and ``paper_ref`` columns."""
+    """Add ``ref``, ``ref_bound``, ``ref_proven``, ``ref_source``, ``ref_found_by``,
+    ``ref_bound_from``, ``ref_gap`` (certified gap, %) and ``paper_ref`` columns."""
     if df.empty:
         return df
     df = df.copy()
-    table = {}
-    for (inst, var), sub in df.groupby(["instance", "variant"]):
-        ref = true_reference(refs.get((inst, var)), sub["objective"].tolist())
-        table[(inst, var)] = _with_relaxation_bound(ref, refs.get((inst, _eu_label(var))))
+    table = references_by_key(df, refs, sources or {})
     keys = list(zip(df["instance"], df["variant"], strict=True))
     df["ref"] = [table[k].value for k in keys]
     df["ref_bound"] = [table[k].bound for k in keys]
     df["ref_proven"] = [table[k].proven for k in keys]
     df["ref_source"] = [table[k].source for k in keys]
+    df["ref_found_by"] = [table[k].found_by for k in keys]
+    df["ref_bound_from"] = [table[k].bound_from for k in keys]
+    df["ref_gap"] = [_nan_if_none(table[k].gap) for k in keys]
     ga = df[df["solver"].str.split(":").str[0] == paper_solver]
     paper = ga.groupby(["instance", "variant", "group"])["objective"].min()
     df["paper_ref"] = [
@@ -78,19 +86,97 @@ def attach_references(
     return df
 
 
+def references_by_key(
+    df: pd.DataFrame,
+    refs: dict[tuple[str, str], ReferenceRow],
+    sources: dict[tuple[str, str], list[SourceRow]],
+) -> dict[tuple[str, str], Reference]:
+    """The certified reference of every (instance, variant) with a stored reference or a run."""
+    groups = {}
+    if not df.empty:
+        for (inst, var), sub in df.groupby(["instance", "variant"]):
+            groups[(inst, var)] = [
+                (obj, _run_name(alg, setting))
+                for obj, alg, setting in zip(
+                    sub["objective"], sub["algorithm"], sub["setting"], strict=True
+                )
+            ]
+    out = {}
+    for key in sorted(set(groups) | set(refs)):
+        inst, var = key
+        eu = _eu_label(var)
+        relaxation = None if eu == var else (refs.get((inst, eu)), sources.get((inst, eu), []))
+        out[key] = true_reference(
+            refs.get(key), groups.get(key, []), sources.get(key, []), relaxation
+        )
+    return out
+
+
+def _run_name(algorithm: Any, setting: Any) -> str:
+    return f"run {algorithm} {setting}".strip() if setting else f"run {algorithm}"
+
+
+def _nan_if_none(value: float | None) -> float:
+    return math.nan if value is None else float(value)
+
+
 def _eu_label(variant: str) -> str:
     """The EU variant with the same sequence rule: a relaxation of an EA variant (SPEC 4)."""
     return f"{variant.split('/')[0]}/EU"
 
 
-def _with_relaxation_bound(ref: Reference, eu: ReferenceRow | None) -> Reference:
-    """Raise an EA reference's bound to the EU bound: dropping energy can only shorten it."""
-    if eu is None or eu.bound is None or ref.proven or ref.value is None:
-        return ref
-    bound = max(ref.bound or 0.0, float(eu.bound))
-    if bound >= ref.value:
-        return Reference(ref.value, ref.value, True, "optimum (EU bound met)")
-    return Reference(ref.value, bound, False, ref.source)
+def reference_table(
+    df: pd.DataFrame,
+    refs: dict[tuple[str, str], ReferenceRow],
+    sources: dict[tuple[str, str], list[SourceRow]],
+    instances: list[dict[str, Any]],
+) -> pd.DataFrame:
+    """One row per (instance, variant): best known and who found it, best bound and where it
+    came from, certified gap (%), proven; then the stored ``refs`` row (solver, status,
+    objective, bound, runtime, message) as before."""
+    table = references_by_key(df, refs, sources)
+    sizes = {i["instance"]: (i["n_robots"], i["n_tasks"]) for i in instances}
+    rows = []
+    for (inst, var), ref in table.items():
+        row = refs.get((inst, var))
+        n, m = sizes.get(inst, (None, None))
+        rows.append(
+            {
+                "instance": inst,
+                "n_robots": n,
+                "n_tasks": m,
+                "variant": var,
+                "best known": ref.value,
+                "found by": ref.found_by,
+                "best bound": ref.bound,
+                "bound from": ref.bound_from,
+                "certified gap %": _nan_if_none(ref.gap),
+                "proven": ref.proven,
+                "solver": row.solver if row else "none",
+                "status": row.status if row else "none",
+                "objective": row.objective if row else None,
+                "bound": row.bound if row else None,
+                "runtime_s": row.runtime_s if row else None,
+                "message": row.message if row else None,
+            }
+        )
+    out = pd.DataFrame(rows)
+    if out.empty:
+        return out
+    out = integer_columns(out, ["best known", "best bound", "objective", "bound"])
+    return out.sort_values(["n_robots", "n_tasks", "instance", "variant"]).reset_index(drop=True)
+
+
+def integer_columns(df: pd.DataFrame, cols: list[str]) -> pd.DataFrame:
+    """Makespans and bounds are whole ds: nullable integers, whatever went missing."""
+    return df.astype({c: "Int64" for c in cols if c in df.columns})
+
+
+def gap_label(gap: float, proven: int, instances: int) -> str:
+    """``opt`` where every reference is proven, else the mean certified gap (%, 2 decimals)."""
+    if instances and proven >= instances:
+        return "opt"
+    return "n/a" if gap is None or math.isnan(gap) else f"{gap:.2f}"
 
 
 def _instance_errors(sub: pd.DataFrame, ref_col: str) -> dict[str, float]:
@@ -129,6 +215,7 @@ def error_table(df: pd.DataFrame, ref_col: str = "ref") -> pd.DataFrame:
                     sub.drop_duplicates("instance")["ref_proven"].astype(bool).sum()
                 ),
                 **{k: _nanmean([e[k] for e in per_inst]) for k in ("ORE", "ARE", "WRE")},
+                "ref_gap": _nanmean(sub.drop_duplicates("instance")["ref_gap"]),
                 "gap_bound": _nanmean([e["gap_bound"] for e in per_inst]),
                 "best": _nanmin(sub["objective"]),
                 "mean": _nanmean(sub["objective"]),
@@ -169,6 +256,8 @@ def paper_layout(table_true: pd.DataFrame, table_paper: pd.DataFrame, group: str
     out = pd.concat(blocks, axis=1)
     sub = table_true[(table_true["group"] == group) & (table_true["energy"] == energy)]
     proven = sub.groupby(axis)[["proven_refs", "instances"]].min()
+    gaps = sub.groupby(axis)["ref_gap"].mean()  # the same for every algorithm of a size
+    out.insert(0, "certified gap %", [_size_gap(proven, gaps, m) for m in out.index])
     out.insert(0, "true ref", [_ref_kind(proven, m) for m in out.index])
     out.index.name = label
     return out.reset_index()
@@ -181,6 +270,13 @@ def _ref_kind(proven: pd.DataFrame, size: Any) -> str:
     if row["proven_refs"] >= row["instances"]:
         return "optimum"
     return "best known" if row["proven_refs"] == 0 else "mixed"
+
+
+def _size_gap(proven: pd.DataFrame, gaps: pd.Series, size: Any) -> str:
+    if size not in proven.index:
+        return "n/a"
+    row = proven.loc[size]
+    return gap_label(float(gaps.get(size, math.nan)), row["proven_refs"], row["instances"])
 
 
 def _paper_order(name: str) -> tuple[int, str]:

@@ -1,6 +1,8 @@
 """``easdst report``: Markdown and HTML from a results store, with CSV and LaTeX of every table.
 
-Sections: runs and references; ORE/ARE/WRE per algorithm and size against the true reference
+Sections: runs and references (best known and who found it, best bound and where it came
+from, certified gap, proven; then one row per source of the reference when the store has
+them); ORE/ARE/WRE per algorithm and size against the true reference
 (Eq 32-34) with gap to bound, wall time, evaluations and iterations; the same in the layout of
 the source's Tables 2-3, true reference next to paper mode (GA's best); EA versus EU executed
 completion time and simulation time over M or N (Fig 14-18); convergence curves; a solver
@@ -29,7 +31,10 @@ from easdst.bench.metrics import (
     comparison_table,
     ea_versus_eu,
     error_table,
+    gap_label,
+    integer_columns,
     paper_layout,
+    reference_table,
     runs_frame,
 )
 from easdst.bench.store import ResultStore
@@ -49,6 +54,7 @@ class Report:
     paper_table: pd.DataFrame
     layouts: dict[str, pd.DataFrame] = field(default_factory=dict)
     comparison: pd.DataFrame = field(default_factory=pd.DataFrame)
+    sources: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
 def build_report(store_path: str | Path) -> Report:
@@ -56,9 +62,10 @@ def build_report(store_path: str | Path) -> Report:
     with ResultStore.open(store_path) as store:
         meta = store.meta()
         refs = store.references()
-        runs = runs_frame(store.runs(), store.instances())
-        inst = pd.DataFrame(store.instances())
-    runs = attach_references(runs, refs, paper_solver=_paper_solver(meta))
+        sources = store.sources()
+        instances = store.instances()
+        runs = runs_frame(store.runs(), instances)
+    runs = attach_references(runs, refs, paper_solver=_paper_solver(meta), sources=sources)
     true_table = error_table(runs, "ref")
     paper_table = error_table(runs, "paper_ref")
     layouts = {}
@@ -71,11 +78,20 @@ def build_report(store_path: str | Path) -> Report:
     comparison = pd.DataFrame()
     if not runs.empty and runs["solver"].str.split(":").str[0].isin(EXACT_SOLVERS).any():
         comparison = comparison_table(runs)
-    ref_rows = pd.DataFrame([vars(r) | {"proven": r.proven} for r in refs.values()])
-    if not ref_rows.empty and not inst.empty:
-        ref_rows = ref_rows.merge(inst[["instance", "n_robots", "n_tasks"]], on="instance")
-        ref_rows = ref_rows.sort_values(["n_robots", "n_tasks", "instance", "variant"])
-    return Report(meta, runs, ref_rows, true_table, paper_table, layouts, comparison)
+    ref_rows = reference_table(runs, refs, sources, instances)
+    return Report(
+        meta, runs, ref_rows, true_table, paper_table, layouts, comparison, _sources(sources)
+    )
+
+
+def _sources(sources: dict[tuple[str, str], list[Any]]) -> pd.DataFrame:
+    """One row per stored reference source, in the order they ran (empty for old stores)."""
+    cols = ["instance", "variant", "source", "kind", "status", "objective", "bound"]
+    cols += ["runtime_s", "assumes"]
+    rows = [{c: getattr(s, c) for c in cols} for key in sorted(sources) for s in sources[key]]
+    if not rows:
+        return pd.DataFrame()
+    return integer_columns(pd.DataFrame(rows, columns=cols), ["objective", "bound"])
 
 
 def _paper_solver(meta: dict[str, str]) -> str:
@@ -101,6 +117,7 @@ SUMMARY_COLUMNS = [
     "ORE",
     "ARE",
     "WRE",
+    "ref gap %",
     "gap_bound",
     "time_s",
     "evaluations",
@@ -111,6 +128,8 @@ SUMMARY_COLUMNS = [
 def _fmt(value: Any) -> str:
     if value is None:
         return ""
+    if value is pd.NA:
+        return "n/a"
     if isinstance(value, float):
         if math.isnan(value):
             return "n/a"
@@ -179,27 +198,53 @@ def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[st
         )
     )
     if not rep.refs.empty:
-        cols = ["instance", "n_robots", "n_tasks", "variant", "solver", "status", "objective"]
-        cols += ["bound", "proven", "runtime_s", "message"]
-        refs = rep.refs[cols]
-        _save_table(refs, "references", out)
+        _save_table(rep.refs, "references", out)
         secs.append(
             (
                 "References",
-                "Exact solver per (instance, variant). When it did not prove optimality, the "
-                "reference is the best known makespan (exact incumbent or any run). Times in ds.",
-                refs,
+                "Per (instance, variant): the best known makespan and who found it (a reference "
+                "solver, a run, or a known optimum), the best valid lower bound and which "
+                "source gave it (a solver, a rung of the bound ladder; `EU ...`: the EU "
+                "relaxation of an EA variant), the certified gap (best known - best bound) / "
+                "best known in %, and whether that proves the optimum; then the stored "
+                "reference solver's own answer. Times in ds.",
+                rep.refs,
+            )
+        )
+    if not rep.sources.empty:
+        _save_table(rep.sources, "reference-sources", out)
+        secs.append(
+            (
+                "Reference sources",
+                "Every source of every reference, in the order it ran: greedy, the chain's "
+                "solvers (each warm-started by the best schedule so far), the bound ladder's "
+                "rungs (value in `bound`, what each assumes). Times in ds, runtime in s.",
+                rep.sources,
             )
         )
     if not rep.true_table.empty:
-        tab = rep.true_table[SUMMARY_COLUMNS]
+        tab = rep.true_table.assign(
+            **{
+                "ref gap %": [
+                    gap_label(g, p, i)
+                    for g, p, i in zip(
+                        rep.true_table["ref_gap"],
+                        rep.true_table["proven_refs"],
+                        rep.true_table["instances"],
+                        strict=True,
+                    )
+                ]
+            }
+        )[SUMMARY_COLUMNS]
         _save_table(rep.true_table, "errors-true-reference", out)
         _save_table(rep.paper_table, "errors-paper-mode", out)
         secs.append(
             (
                 "Relative errors against the true reference",
-                "ORE, ARE, WRE in % (Eq 32-34) against the proven optimum, else the best known "
-                "solution; gap_bound: best run versus the best proven bound (%); time_s: wall "
+                "ORE, ARE, WRE in % (Eq 32-34) against the best known solution; `ref gap %`: "
+                "the certified gap of that reference to the best bound (mean over instances; "
+                "`opt`: every reference is a proven optimum, so the errors are against the "
+                "optimum); gap_bound: best run versus the best proven bound (%); time_s: wall "
                 "time per run.",
                 tab,
             )
@@ -209,8 +254,9 @@ def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[st
         secs.append(
             (
                 f"Tables 2-3 layout, {name}",
-                "Left: true reference. Right (`paper`): the source's definition, GA's best of the "
-                "same population group as the reference.",
+                "Left: true reference (`certified gap %`: how far the size's references may lie "
+                "above the optimum, mean over its instances; `opt`: all proven). Right (`paper`): the "
+                "source's definition, GA's best of the same population group as the reference.",
                 lay,
             )
         )

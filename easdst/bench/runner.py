@@ -4,9 +4,11 @@
 
 1. build every instance of the config (generate + compile, or load) in this process and record
    its digest in the store (a resumed store refuses an instance whose data changed);
-2. compute the reference of each (instance, variant) not yet stored (:mod:`.reference`), as
-   tasks on the executor, unless ``[reference] known`` holds an optimum proven on the same
-   compiled data;
+2. compute the reference of each (instance, variant) not yet stored (:mod:`.reference`: greedy,
+   the chain of solvers each warm-started by the best so far, the bound ladder), one task per
+   (instance, variant) on the executor, unless ``[reference] known`` holds an optimum proven on
+   the same compiled data; the ``refs`` row and its ``ref_sources`` rows are written in one
+   transaction, so a resume recomputes a reference whole or not at all;
 3. run every pending run (``--resume`` skips stored keys) as an independent task; each result
    is checked against a proven optimum (:func:`.reference.check_run_against_reference`) and
    written as one row, in one transaction, the moment it arrives.
@@ -39,7 +41,7 @@ from easdst.bench.reference import (
     known_reference,
     load_known,
 )
-from easdst.bench.store import ReferenceRow, ResultStore, RunRow, finite_or_none
+from easdst.bench.store import ReferenceRow, ResultStore, RunRow, SourceRow, finite_or_none
 from easdst.compiled import CompiledInstance
 from easdst.errors import EasdstError
 from easdst.result import Result, Variant
@@ -113,26 +115,29 @@ def _single_threaded() -> None:
 
 def reference_task(
     compiled: CompiledInstance, instance: str, variant: Variant, policy: Any
-) -> ReferenceRow:
-    """One reference computation (runs on a worker); a solver failure is stored, not raised."""
+) -> tuple[ReferenceRow, list[SourceRow]]:
+    """One reference computation (runs on a worker); a solver failure is stored, not raised
+    (a schedule below a valid bound is a bug and is raised)."""
+    from easdst.bench.reference import BelowOptimumBug
     from easdst.solvers import ScheduleBug
 
     _single_threaded()
     try:
         return compute_reference(compiled, instance, variant, policy)
-    except ScheduleBug:
+    except (ScheduleBug, BelowOptimumBug):
         raise
     except Exception as exc:  # noqa: BLE001 - the report shows it; best known is used instead
         message = exc.one_line() if isinstance(exc, EasdstError) else f"{type(exc).__name__}: {exc}"
-        return ReferenceRow(
+        row = ReferenceRow(
             instance,
             variant.label(),
             energy_label(variant),
-            policy.solver,
+            policy.label,
             "error",
             params=dict(policy.params),
             message=message,
         )
+        return row, []
 
 
 def run_task(compiled: CompiledInstance, spec: RunSpec, config_hash: str) -> RunRow:
@@ -351,8 +356,8 @@ def _run_references(
                 progress.advance("references")
             continue
         handles.append(ex.submit(reference_task, shared[inst], inst, variant, config.reference))
-    for ref in ex.as_completed(handles):
-        store.put_reference(ref)
+    for ref, sources in ex.as_completed(handles):
+        store.put_reference_with_sources(ref, sources)
         summary.references += 1
         if ref.status == "error":
             summary.error_messages.append(f"reference {ref.instance} {ref.variant}: {ref.message}")

@@ -4,8 +4,14 @@ Tables:
 
 * ``meta``: the config text, its hash, the command that made the store, versions.
 * ``instances``: one row per instance (id, name, sizes, digest of the compiled data).
-* ``refs``: the reference of each (instance, variant): exact solver, status, objective, bound,
+* ``refs``: the reference of each (instance, variant): exact solver (or the chain's summary:
+  best objective, best bound, ``solver`` the chain joined by ``>``), status, objective, bound,
   runtime (SPEC section 7).
+* ``ref_sources``: one row per (instance, variant, source) of the reference: every solver of
+  the chain (``kind = solver``: status, objective, bound, runtime, params) and every rung of
+  the bound ladder (``kind = bound``: value in ``bound``, seconds, ``assumes``). Stores made
+  before the chain existed have no such table; they open and report as before (the table is
+  created only when a store is opened for writing, and an empty one means "no sources").
 * ``runs``: one row per run, primary key the run key (``instance|algorithm|setting|variant|run``),
   with the config hash, seed, status, objective, planned and executed makespan, failures,
   runtime, evaluations, iterations, the convergence history (JSON) and ``verified`` (1: the
@@ -24,9 +30,16 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from easdst.bench.engine import RunStore, StoreError
+from easdst.bench.engine import RunStore, StoreError, encode_value
 
-__all__ = ["ReferenceRow", "ResultStore", "RunRow", "StoreError", "finite_or_none"]
+__all__ = [
+    "ReferenceRow",
+    "ResultStore",
+    "RunRow",
+    "SourceRow",
+    "StoreError",
+    "finite_or_none",
+]
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS instances (
@@ -45,6 +58,15 @@ CREATE TABLE IF NOT EXISTS runs (
     executed_makespan INTEGER, failures INTEGER, runtime_s REAL, evaluations INTEGER,
     iterations INTEGER, history TEXT, verified INTEGER, message TEXT, incumbents TEXT,
     worker TEXT
+);
+"""
+
+# not in SCHEMA: RunStore.open (read-only) requires every SCHEMA table, and old stores lack it
+SOURCES_SCHEMA = """
+CREATE TABLE IF NOT EXISTS ref_sources (
+    instance TEXT, variant TEXT, source TEXT, kind TEXT, step INTEGER, status TEXT,
+    objective INTEGER, bound INTEGER, runtime_s REAL, params TEXT, assumes TEXT, message TEXT,
+    PRIMARY KEY (instance, variant, source)
 );
 """
 
@@ -104,6 +126,30 @@ class ReferenceRow:
         )
 
 
+@dataclass
+class SourceRow:
+    """One source of a reference, as stored in ``ref_sources``.
+
+    ``kind`` is ``solver`` (a chain solver, or ``greedy`` for the first hint: ``objective`` is
+    its schedule's makespan, ``bound`` its proven bound) or ``bound`` (a rung of the bound
+    ladder: ``bound`` is its value, ``assumes`` what it relaxes). ``step`` orders the sources
+    as they ran. Times in ds.
+    """
+
+    instance: str
+    variant: str
+    source: str
+    kind: str
+    step: int
+    status: str
+    objective: int | None = None
+    bound: int | None = None
+    runtime_s: float = 0.0
+    params: dict[str, Any] = field(default_factory=dict)
+    assumes: str | None = None
+    message: str | None = None
+
+
 class ResultStore(RunStore):
     """A benchmark's SQLite file (tables in the module docstring), on the study engine's
     :class:`~easdst.bench.engine.RunStore`. Open with :meth:`create`, :meth:`resume`, :meth:`open`."""
@@ -111,6 +157,11 @@ class ResultStore(RunStore):
     KIND = "benchmark"
     SCHEMA = SCHEMA
     JSON_COLUMNS = frozenset({"params", "history", "incumbents", "options"})
+
+    def __init__(self, path: Any, *, must_exist: bool = False, readonly: bool = False) -> None:
+        super().__init__(path, must_exist=must_exist, readonly=readonly)
+        if not readonly:
+            self.conn.executescript(SOURCES_SCHEMA)
 
     def holds_results(self) -> bool:
         return self.count("runs") > 0 or self.count("refs") > 0
@@ -145,6 +196,34 @@ class ResultStore(RunStore):
         for row in self.select("SELECT * FROM refs"):
             ref = ReferenceRow(**row)
             out[(ref.instance, ref.variant)] = ref
+        return out
+
+    def put_reference_with_sources(self, ref: ReferenceRow, sources: list[SourceRow]) -> None:
+        """The reference and its sources in one transaction: a resume sees all or none."""
+        rows = [("refs", asdict(ref))] + [("ref_sources", asdict(s)) for s in sources]
+        with self.conn:
+            self.conn.execute("BEGIN IMMEDIATE")
+            self.conn.execute(
+                "DELETE FROM ref_sources WHERE instance = ? AND variant = ?",
+                (ref.instance, ref.variant),
+            )
+            for table, data in rows:
+                cols = list(data)
+                self.conn.execute(
+                    f"INSERT OR REPLACE INTO {table}({', '.join(cols)}) "
+                    f"VALUES ({', '.join('?' * len(cols))})",
+                    [encode_value(data[c]) for c in cols],
+                )
+
+    def sources(self) -> dict[tuple[str, str], list[SourceRow]]:
+        """Every reference source by (instance, variant), in the order they ran (empty for a
+        store made before ``ref_sources`` existed)."""
+        if "ref_sources" not in self._tables():
+            return {}
+        out: dict[tuple[str, str], list[SourceRow]] = {}
+        for row in self.select("SELECT * FROM ref_sources ORDER BY instance, variant, step"):
+            src = SourceRow(**row)
+            out.setdefault((src.instance, src.variant), []).append(src)
         return out
 
     # --------------------------------------------------------------- runs
