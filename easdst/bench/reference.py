@@ -105,8 +105,9 @@ def compute_reference(
         best = _greedy_source(compiled, instance, variant, sources)
     for step in policy.steps():
         result = _chain_solve(compiled, variant, step, policy.workers, best)
-        sources.append(_solver_source(instance, label, step.solver, len(sources), result))
-        sources[-1].params = dict(step.params)
+        sources.append(
+            _solver_source(instance, label, step.solver, len(sources), result, step.params)
+        )
         if _improves(result, best):
             best = result
     if policy.bounds:
@@ -157,7 +158,14 @@ def _chain_solve(
     )
 
 
-def _solver_source(instance: str, variant: str, name: str, step: int, result: Result) -> SourceRow:
+def _solver_source(
+    instance: str,
+    variant: str,
+    name: str,
+    step: int,
+    result: Result,
+    params: dict[str, Any] | None = None,
+) -> SourceRow:
     feasible = result.feasible and result.objective is not None
     return SourceRow(
         instance=instance,
@@ -169,6 +177,7 @@ def _solver_source(instance: str, variant: str, name: str, step: int, result: Re
         objective=finite_or_none(result.objective) if feasible else None,
         bound=finite_or_none(result.bound),
         runtime_s=float(result.runtime_s),
+        params=dict(params or {}),
         message=result.message,
     )
 

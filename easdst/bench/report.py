@@ -223,19 +223,7 @@ def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[st
             )
         )
     if not rep.true_table.empty:
-        tab = rep.true_table.assign(
-            **{
-                "ref gap %": [
-                    gap_label(g, p, i)
-                    for g, p, i in zip(
-                        rep.true_table["ref_gap"],
-                        rep.true_table["proven_refs"],
-                        rep.true_table["instances"],
-                        strict=True,
-                    )
-                ]
-            }
-        )[SUMMARY_COLUMNS]
+        tab = _with_gap_label(rep.true_table)[SUMMARY_COLUMNS]
         _save_table(rep.true_table, "errors-true-reference", out)
         _save_table(rep.paper_table, "errors-paper-mode", out)
         secs.append(
@@ -392,4 +380,14 @@ def console_summary(rep: Report) -> pd.DataFrame:
     if rep.true_table.empty:
         return pd.DataFrame()
     cols = ["group", "algorithm", "variant", "n_robots", "n_tasks", "runs", "feasible"]
-    return rep.true_table[cols + ["ORE", "ARE", "WRE", "gap_bound", "time_s"]]
+    return _with_gap_label(rep.true_table)[cols + ["ORE", "ARE", "WRE", "ref gap %", "time_s"]]
+
+
+def _with_gap_label(table: pd.DataFrame) -> pd.DataFrame:
+    """The error table with ``ref gap %``: ``opt`` where every reference of the row is proven,
+    else the mean certified gap of its references (:func:`~easdst.bench.metrics.gap_label`)."""
+    labels = [
+        gap_label(g, p, i)
+        for g, p, i in zip(table["ref_gap"], table["proven_refs"], table["instances"], strict=True)
+    ]
+    return table.assign(**{"ref gap %": labels})
