@@ -96,6 +96,8 @@ def compute_reference(
     Returns the ``refs`` summary row and one :class:`SourceRow` per source. A solver whose
     schedule lies below a valid bound raises :class:`BelowOptimumBug`.
     """
+    from easdst.solvers import ScheduleBug
+
     label = variant.label()
     if not policy.enabled:
         return ReferenceRow(instance, label, energy_label(variant), "none", "none"), []
@@ -104,15 +106,34 @@ def compute_reference(
     if policy.warm_start:
         best = _greedy_source(compiled, instance, variant, sources)
     for step in policy.steps():
-        result = _chain_solve(compiled, variant, step, policy.workers, best)
+        try:
+            result = _chain_solve(compiled, variant, step, policy.workers, best)
+        except (ScheduleBug, BelowOptimumBug):
+            raise
+        except Exception as exc:  # noqa: BLE001 - stored; the rest of the chain still runs
+            sources.append(_error_source(instance, label, step.solver, len(sources), exc))
+            sources[-1].params = dict(step.params)
+            continue
         sources.append(
             _solver_source(instance, label, step.solver, len(sources), result, step.params)
         )
         if _improves(result, best):
             best = result
     if policy.bounds:
-        sources += _ladder_sources(compiled, instance, variant, policy, len(sources))
+        try:
+            sources += _ladder_sources(compiled, instance, variant, policy, len(sources))
+        except Exception as exc:  # noqa: BLE001 - stored; the solvers' bounds still count
+            sources.append(_error_source(instance, label, "bound ladder", len(sources), exc))
+            sources[-1].kind = "bound"
     return _summary(instance, variant, policy, sources), sources
+
+
+def _error_source(instance: str, variant: str, name: str, step: int, exc: Exception) -> SourceRow:
+    """A source that raised: status ``error`` and the one-line message (the report shows it)."""
+    from easdst.errors import EasdstError
+
+    message = exc.one_line() if isinstance(exc, EasdstError) else f"{type(exc).__name__}: {exc}"
+    return SourceRow(instance, variant, name, "solver", step, "error", message=message)
 
 
 def _improves(result: Result, best: Result | None) -> bool:
@@ -231,6 +252,7 @@ def _summary(
         fallback = "feasible" if ref.value is not None else "no_solution"
         status = finder.status if finder is not None else fallback
     total = sum(s.runtime_s for s in sources)
+    noted = solvers + [s for s in sources if s.kind == "bound" and s.status == "error"]
     return ReferenceRow(
         instance=instance,
         variant=variant.label(),
@@ -241,7 +263,7 @@ def _summary(
         bound=None if ref.bound is None else int(ref.bound),
         runtime_s=float(total),
         params=dict(policy.params) if not policy.chain else {},
-        message="; ".join(f"{s.source}: {s.message}" for s in solvers if s.message) or None,
+        message="; ".join(f"{s.source}: {s.message}" for s in noted if s.message) or None,
     )
 
 

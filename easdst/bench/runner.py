@@ -361,6 +361,11 @@ def _run_references(
         summary.references += 1
         if ref.status == "error":
             summary.error_messages.append(f"reference {ref.instance} {ref.variant}: {ref.message}")
+        for src in sources:
+            if src.status == "error" and ref.status != "error":
+                summary.error_messages.append(
+                    f"reference {ref.instance} {ref.variant} {src.source}: {src.message}"
+                )
         if progress is not None:
             progress.advance("references")
 

@@ -161,6 +161,31 @@ def test_the_single_solver_form_is_a_chain_of_one():
     ).reference.label == ("ig>lbbd>bounds")
 
 
+def test_a_chain_solver_that_raises_is_stored_as_an_error_source_and_the_chain_goes_on(
+    monkeypatch,
+):
+    import easdst.bench.reference as reference
+    from easdst.bench.runner import build_instance
+
+    config = load_config(DATA / "bench-chain.toml")
+    real = reference._chain_solve
+
+    def failing(compiled, variant, step, workers, warm):
+        if step.solver == "ig":
+            raise RuntimeError("ig broke")
+        return real(compiled, variant, step, workers, warm)
+
+    monkeypatch.setattr(reference, "_chain_solve", failing)
+    compiled = build_instance(config.instances[0])
+    row, sources = reference.compute_reference(compiled, "i", Variant(), config.reference)
+    by_name = {s.source: s for s in sources}
+    assert by_name["ig"].status == "error" and "ig broke" in (by_name["ig"].message or "")
+    assert by_name["lbbd"].objective is not None and row.objective == min(
+        s.objective for s in sources if s.objective is not None
+    )
+    assert "ig broke" in (row.message or "")
+
+
 # ----------------------------------------------------------------------------- end to end
 @pytest.fixture(scope="module")
 def chain_store(tmp_path_factory) -> Path:
