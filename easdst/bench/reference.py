@@ -30,7 +30,9 @@ Stores made before the chain have no sources: their ``refs`` row alone is the ex
 (found by / bound from its ``solver``), so the numbers of old reports do not change.
 
 A resumed benchmark skips every (instance, variant) whose ``refs`` row is stored (not
-``error``): the reference and its sources are written in one transaction.
+``error``): the reference and its sources are written in one transaction. A chain solver (or
+the ladder) that raises is stored as a source with status ``error`` and the chain goes on;
+the ``refs`` row is ``error`` (retried on resume) only when every chain solver raised.
 
 Reproducibility: a wall-clock budget makes an unproven reference depend on the machine and its
 load. CP-SAT also takes a *deterministic* time limit (``params = {max_deterministic_time = X}``
@@ -242,13 +244,16 @@ def _summary(
     :func:`true_reference` on the sources alone), its status ``optimal`` when they meet."""
     ref = true_reference(None, [], sources)
     solvers = [s for s in sources if s.kind == "solver" and s.source != "greedy"]
+    answered = [s for s in solvers if s.status != "error"]
     if ref.proven:
         status = "optimal"
-    elif any(s.status == "infeasible" for s in solvers):
+    elif solvers and not answered:
+        status = "error"  # every chain solver raised: a resume retries this reference
+    elif any(s.status == "infeasible" for s in answered):
         status = "infeasible"
     else:
-        last = solvers[-1] if solvers else None
-        finder = next((s for s in solvers if s.source == ref.found_by), last)
+        last = answered[-1] if answered else None
+        finder = next((s for s in answered if s.source == ref.found_by), last)
         fallback = "feasible" if ref.value is not None else "no_solution"
         status = finder.status if finder is not None else fallback
     total = sum(s.runtime_s for s in sources)

@@ -183,7 +183,15 @@ def test_a_chain_solver_that_raises_is_stored_as_an_error_source_and_the_chain_g
     assert by_name["lbbd"].objective is not None and row.objective == min(
         s.objective for s in sources if s.objective is not None
     )
-    assert "ig broke" in (row.message or "")
+    assert "ig broke" in (row.message or "") and row.status == "optimal"
+
+    def broken(compiled, variant, step, workers, warm):
+        raise RuntimeError(f"{step.solver} broke")
+
+    monkeypatch.setattr(reference, "_chain_solve", broken)
+    row, sources = reference.compute_reference(compiled, "i", Variant(), config.reference)
+    assert row.status == "error"  # retried on resume
+    assert row.objective == sources[0].objective  # greedy's schedule is kept as a source
 
 
 # ----------------------------------------------------------------------------- end to end
