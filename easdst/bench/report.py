@@ -23,7 +23,7 @@ from typing import Any
 
 import pandas as pd
 
-from easdst.bench import figures
+from easdst.bench import figures, study_report
 from easdst.bench.metrics import (
     attach_references,
     comparison_table,
@@ -204,6 +204,7 @@ def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[st
                 tab,
             )
         )
+    secs += study_report.sections(runs, out, _save_table, figures_too)  # several seeds/size
     for name, lay in rep.layouts.items():
         _save_table(lay, f"tables23-{name.replace('=', '').replace(' ', '-')}", out)
         secs.append(

@@ -98,17 +98,57 @@ def bench(
 
 
 def report(
-    results: Path = typer.Argument(..., help="Results store written by `easdst bench`."),
+    results: list[Path] = typer.Argument(
+        ...,
+        help="Results store written by `easdst bench`; or `claims STORE [STORE...]` for the "
+        "claims table of several stores (one scenario each).",
+    ),
     output: Path | None = typer.Option(
-        None, "-o", "--output", help="Report folder (default: beside the store)."
+        None,
+        "-o",
+        "--output",
+        help="Report folder (default: beside the store); with `claims`: the Markdown file "
+        "(default claims.md).",
     ),
 ) -> None:
-    """Markdown and HTML report: ORE/ARE/WRE tables, figures, solver comparison."""
+    """Markdown and HTML report: ORE/ARE/WRE tables, figures, solver comparison.
+
+    `easdst report claims STORE [STORE...] -o FILE.md` instead re-checks the study's claims
+    (interval, Wilcoxon test, verdict per scenario; rules in easdst/bench/claims.py).
+    """
     from easdst.bench.report import write_report
 
-    out, rep = write_report(results, output)
+    if results and str(results[0]) == "claims" and not results[0].is_file():
+        _claims(results[1:], output or Path("claims.md"))
+        return
+    if len(results) != 1:
+        raise EasdstError(
+            f"report takes one store, got {len(results)}",
+            field="RESULTS",
+            fix="run `easdst report STORE` per store, or `easdst report claims STORE...`",
+        )
+    out, rep = write_report(results[0], output)
     _print_table(rep)
     typer.echo(f"report: {out / 'report.md'} and {out / 'report.html'}")
+
+
+def _claims(stores: list[Path], output: Path) -> None:
+    """``easdst report claims``: the claims table of the stores, as Markdown."""
+    from easdst.bench.claims import write_claims
+
+    if not stores:
+        raise EasdstError(
+            "claims needs at least one store",
+            field="STORE",
+            fix="easdst report claims results/study-a/results.sqlite -o claims.md",
+        )
+    for store in stores:
+        if not store.is_file():
+            raise EasdstError("no such store", file=str(store), field="STORE")
+    table = write_claims(stores, output)
+    counts = table["verdict"].value_counts().to_dict() if not table.empty else {}
+    summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) or "no claims"
+    typer.echo(f"claims: {output} ({len(table)} lines: {summary})")
 
 
 def _print_table(rep: Any) -> None:

@@ -1,0 +1,62 @@
+"""The report's study section: per-size intervals and the study figures (issue 15).
+
+:func:`sections` is what :func:`easdst.bench.report._sections` adds (one line there); it joins
+:mod:`easdst.bench.study_tables` and :mod:`easdst.bench.study_figures` so neither imports the
+other's caller. Nothing is added for a store with one instance per size (see
+:mod:`easdst.bench.study_tables`), so such stores report exactly what they did before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from easdst.bench import study_figures
+from easdst.bench.study_tables import (
+    display_table,
+    instance_values,
+    per_size_table,
+    several_instances_per_size,
+)
+
+
+def sections(
+    runs: pd.DataFrame,
+    out: Path,
+    save: Callable[[pd.DataFrame, str, Path], None],
+    figures_too: bool = True,
+) -> list[tuple[str, str, Any]]:
+    """The report's per-size section and the study figures (none with one instance per size;
+    module docstring)."""
+    values = instance_values(runs)
+    if not several_instances_per_size(values):
+        return []
+    table = per_size_table(values)
+    save(table, "per-size-intervals", out)
+    secs: list[tuple[str, str, Any]] = [
+        (
+            "Mean over instances per size, with 95 % bootstrap intervals",
+            "Each cell: mean over the instances (generator seeds) of the size, then the 95 % "
+            "percentile bootstrap interval (B = 10,000, seeded). ORE/ARE/WRE in % against the "
+            "reference (proven optimum, else best known); gap_best / gap_mean: certified gap "
+            "(%) of the best / average run to the reference's best bound. instances: with a "
+            "feasible run; proven_refs: instances whose reference is a proven optimum.",
+            display_table(table),
+        )
+    ]
+    if figures_too:
+        figs = out / "figures"
+        for title, path in (
+            ("Certified gap against size (95 % bands)", study_figures.certified_gap(values, figs)),
+            ("Anytime curves at equal time", study_figures.anytime(runs, figs)),
+            (
+                "EA versus EU executed makespan (95 % bands)",
+                study_figures.ea_versus_eu(values, figs),
+            ),
+        ):
+            if path is not None:
+                secs.append((title, "", path))
+    return secs

@@ -1,0 +1,97 @@
+"""The claims table: numbers, intervals, tests and verdicts on a store with known answers."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from easdst.bench.claims import build_claims, verdict, write_claims
+from easdst.bench.stats import Interval, PairedTest
+from tests import paths
+from tests.easdst.bench.study_store import make_study_store
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    return make_study_store(tmp_path_factory.mktemp("claims") / "s.sqlite", seeds=5, runs=2)
+
+
+def _line(table, start):
+    rows = table[table["claim"].str.startswith(start)]
+    assert len(rows) >= 1, start
+    return rows.iloc[0]
+
+
+def test_the_claims_built_into_the_store_are_supported(study):
+    table = build_claims([study])
+    assert set(table["scenario"]) == {"study-t"}
+    gain = _line(table, "(a)")
+    assert gain["verdict"] == "supported", gain.to_dict()
+    assert "15." in gain["numbers"]  # about 15 % by construction
+    for start in (
+        "(b) GA most accurate (ARE %): GA vs APSO",
+        "(b) GA most accurate (ARE %): GA vs PSO",
+    ):
+        assert _line(table, start)["verdict"] == "supported"
+    assert _line(table, "(c) APSO fastest (s per run): APSO vs GA")["verdict"] == "supported"
+    assert _line(table, "(d)")["verdict"] == "supported"
+    assert "n = 10" in _line(table, "(d)")["test"]  # 2 sizes x 5 seeds, pooled
+
+
+def test_new_claims_name_the_closest_method_and_the_decoders_share(study):
+    table = build_claims([study])
+    closest = _line(table, "(f) certified gap: IG (closest)")
+    assert closest["verdict"] == "measured"
+    greedy = _line(table, "(f) certified gap: GREEDY farther than IG")
+    assert greedy["verdict"] == "supported"
+    dec = _line(table, "(g) GA's error")
+    assert "proven optima" in dec["numbers"] and dec["verdict"] == "supported"
+
+
+def test_verdicts_follow_the_written_rules():
+    def test(p):
+        return PairedTest("x", "y", 10, 1.0, p, 1.0, "greater", "", p)
+
+    up = Interval(5.0, 2.0, 8.0, 10)
+    across = Interval(1.0, -1.0, 3.0, 10)
+    down = Interval(-5.0, -8.0, -2.0, 10)
+    assert verdict(up, 0.0, "above", test(0.01)) == "supported"
+    assert verdict(up, 0.0, "above", test(0.2)) == "inconclusive"
+    assert verdict(across, 0.0, "above", test(0.01)) == "inconclusive"
+    assert verdict(down, 0.0, "above", test(0.01)) == "not supported"
+    assert verdict(up, 0.0, "above", test(0.01), size=15.0) == "not supported"
+    assert verdict(up, 0.0, "above", PairedTest("x", "y", 4, None, None, 1.0)) == "inconclusive"
+    assert verdict(up, 0.0, "above", None) == "measured"
+
+
+def test_too_few_instances_give_inconclusive_lines_not_p_values(tmp_path):
+    store = make_study_store(tmp_path / "few.sqlite", seeds=1, runs=1)
+    table = build_claims([store])  # 2 instances in all
+    gain = _line(table, "(a)")
+    assert "too few instances" in gain["test"] and gain["verdict"] == "inconclusive"
+
+
+@pytest.mark.slow
+def test_the_cli_writes_the_markdown_table(study, tmp_path):
+    out = tmp_path / "claims.md"
+    cmd = [sys.executable, "-m", "easdst.cli", "report", "claims", str(study), "-o", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=paths.ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    text = out.read_text()
+    assert "| scenario | claim | numbers | 95 % interval | test | verdict |" in text
+    assert "supported" in text
+    missing = subprocess.run(
+        [*cmd[:5], str(tmp_path / "nope.sqlite"), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=paths.ROOT,
+        timeout=120,
+    )
+    assert missing.returncode == 2 and "no such store" in missing.stderr
+
+
+def test_write_claims_returns_what_it_wrote(study, tmp_path):
+    table = write_claims([study], tmp_path / "c.md")
+    assert len(table) == (tmp_path / "c.md").read_text().count("| study-t |")
