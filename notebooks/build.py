@@ -236,23 +236,37 @@ if "paper-scenario-a" in reports:
         plot_lines(runtime_over(reports["paper-scenario-a"], "n_tasks", f"S={S}"), "tasks M", "wall time per run (s)", f"Fig {i}: Scenario A, S = {S}")
 if "paper-scenario-b" in reports:
     plot_lines(runtime_over(reports["paper-scenario-b"], "n_robots"), "robots N", "wall time per run (s)", "Fig 18: Scenario B")"""),
-    ("md", """## The study's claims, checked"""),
-    ("code", """rows = []
-if "paper-scenario-a" in reports:
-    rep = reports["paper-scenario-a"]
-    runs = rep.runs[rep.runs["executed_makespan"].notna()]
-    pt = runs.groupby(["group", "n_tasks", "algorithm", "energy"])["executed_makespan"].mean().unstack("energy")
-    gain = 100 * (pt["EU"] - pt["EA"]) / pt["EU"]
-    rows.append(("ea_gain", f"mean {gain.mean():.1f} %, range {gain.min():.1f} to {gain.max():.1f} % over (S, M, algorithm)"))
-    tt = rep.true_table[rep.true_table["energy"] == "EA"]
-    are = tt.groupby(["group", "algorithm"])["ARE"].mean().unstack("algorithm").round(2)
-    best = {g: are.loc[g].idxmin() for g in are.index}
-    rows.append(("ga_best", f"lowest mean ARE (true reference): {best}; {are.to_dict('index')}"))
-    rt = rep.runs.groupby(["group", "algorithm"])["runtime_s"].mean().unstack("algorithm").round(4)
-    fastest = {g: rt.loc[g].idxmin() for g in rt.index}
-    rows.append(("apso_fastest", f"fastest mean run: {fastest}; seconds {rt.to_dict('index')}"))
-claims = pd.DataFrame([(CLAIMS[k], v) for k, v in rows], columns=["the study says", "we measure"])
+    ("md", """## The study's claims, re-checked with intervals and tests
+
+`easdst report claims` (module `easdst.bench.claims`) gives each claim per scenario: the
+numbers, the 95 % bootstrap interval over instances, a one-sided Wilcoxon signed-rank test
+over the instances (Holm-adjusted within the scenario) and the verdict (supported / not
+supported / inconclusive; the rules are in the module docstring). It reads the study stores
+(`results/study-*`, several generator seeds per size) when they are committed, else the
+paper-reproduction stores (one seed per size: the tests then pool the sizes)."""),
+    ("code", """from easdst.bench.claims import build_claims, load_values
+from easdst.bench import study_figures
+
+STUDY = [ROOT / "results" / n / "results.sqlite" for n in ("study-a", "study-b", "study-validation", "study-c")]
+PAPER = [STORES[n] for n in ("paper-scenario-a", "paper-scenario-b", "paper-validation")]
+claim_stores = [p for p in STUDY if p.exists()] or [p for p in PAPER if p.exists()]
+if QUICK:
+    claim_stores = claim_stores[:1]
+claims = build_claims(claim_stores)
+pd.set_option("display.max_colwidth", 120)
 claims"""),
+    ("md", """## Certified gap of each method against the size
+
+The certified gap of a method's average run is (run - best bound) / run: how far it can be
+from the optimum at most. Bands: 95 % bootstrap interval over the instances of a size."""),
+    ("code", """from IPython.display import Image
+OUT = Path("nb-out"); OUT.mkdir(exist_ok=True)
+for store in claim_stores:
+    scenario, values = load_values(store)
+    png = study_figures.certified_gap(values, OUT, name=f"certified-gap-{scenario}")
+    if png is not None:
+        print(scenario)
+        display(Image(filename=str(png)))"""),
     ("md", """## The KPI: success of collaborative execution under noise
 
 The greedy plan of the validation case, executed as a Monte Carlo with the source's noise

@@ -1,0 +1,58 @@
+"""The study configs (bench/study-*.toml): several seeds per size and the issue's methods."""
+
+from __future__ import annotations
+
+import tomllib
+from collections import Counter
+
+import pytest
+
+from easdst.bench import load_config
+from tests import paths
+
+BENCH = paths.ROOT / "bench"
+LOADABLE = ["study-a.toml", "study-b.toml", "study-validation.toml"]
+
+
+@pytest.mark.parametrize("name", LOADABLE)
+def test_every_size_has_at_least_five_instances_and_the_issues_methods(name):
+    cfg = load_config(BENCH / name)
+    sizes = Counter((i.options.get("robots"), i.options.get("tasks")) for i in cfg.instances)
+    assert min(sizes.values()) >= 5
+    algs = {a.name: a for a in cfg.algorithms}
+    assert set(algs) == {
+        "APSO",
+        "PSO",
+        "GA",
+        "APSO-fair",
+        "PSO-fair",
+        "GA-fair",
+        "IG",
+        "GREEDY",
+        "CP-SAT",
+    }
+    for base in ("APSO", "PSO", "GA"):
+        paper, fair = algs[base].params, algs[f"{base}-fair"].params
+        assert (paper["iterations"], paper["stall"]) == (100, 15)
+        assert fair["stall"] == 0 and fair["seed_greedy"] is True
+    budgets = {algs[n].time_limit for n in ("APSO-fair", "PSO-fair", "GA-fair", "IG", "CP-SAT")}
+    assert len(budgets) == 1  # equal wall time
+    assert cfg.reference.solver == "lbbd"
+    assert all(
+        {v.label() for v in a.variants} == {"fixed/full/EA", "fixed/EU"} for a in cfg.algorithms
+    )
+
+
+def test_scenario_c_names_the_preset_and_leaves_its_knobs_to_it():
+    data = tomllib.loads((BENCH / "study-c.toml").read_text())
+    (block,) = data["instances"]
+    assert block["preset"] == "paper-c" and "knobs" not in block
+    assert block["robots"] == [4, 6]
+    assert min(block["tasks"]) == 10 and max(block["tasks"]) == 40 and 16 in block["tasks"]
+    assert len(block["seeds"]) >= 5
+    assert data["reference"]["solver"] == "lbbd"
+
+
+def test_every_study_config_leaves_the_reference_chain_to_the_lead():
+    for name in [*LOADABLE, "study-c.toml"]:
+        assert "TODO(lead): chain" in (BENCH / name).read_text(), name
