@@ -204,7 +204,7 @@ def _sections(rep: Report, out: Path, figures_too: bool = True) -> list[tuple[st
                 tab,
             )
         )
-    secs += study_report.sections(runs, out, _save_table, figures_too)  # several seeds/size
+    secs += study_report.sections(runs, out, _save_table, figures_too, meta)  # seeds/size
     for name, lay in rep.layouts.items():
         _save_table(lay, f"tables23-{name.replace('=', '').replace(' ', '-')}", out)
         secs.append(

@@ -23,16 +23,32 @@ from easdst.bench.study_tables import (
 )
 
 
+def seeded_instances(meta: dict[str, str] | None) -> set[str] | None:
+    """Ids of the config's instances made from a generator seed (``preset`` or ``synthetic``);
+    None when the store carries no config (every instance then counts)."""
+    import json
+
+    try:
+        config = json.loads((meta or {}).get("config_normalised", ""))
+    except ValueError:
+        return None
+    return {i["id"] for i in config.get("instances", []) if i.get("kind") != "file"}
+
+
 def sections(
     runs: pd.DataFrame,
     out: Path,
     save: Callable[[pd.DataFrame, str, Path], None],
     figures_too: bool = True,
+    meta: dict[str, str] | None = None,
 ) -> list[tuple[str, str, Any]]:
-    """The report's per-size section and the study figures (none with one instance per size;
-    module docstring)."""
+    """The report's per-size section and the study figures: only for a store with several
+    generator seeds per size (instance files, e.g. ``instances/small/``, are not seeds of a
+    family; see :mod:`easdst.bench.study_tables`)."""
     values = instance_values(runs)
-    if not several_instances_per_size(values):
+    seeded = seeded_instances(meta)
+    family = values if seeded is None else values[values["instance"].isin(seeded)]
+    if not several_instances_per_size(family):
         return []
     table = per_size_table(values)
     save(table, "per-size-intervals", out)

@@ -17,9 +17,11 @@ Decisions:
 * The reference's own certified gap is shown when the store's reference layer provides the
   column ``cert_gap`` (the certified-references work); without it the column is left out, not
   faked.
-* The per-size section appears only when some size has at least two instances: with one
-  instance an interval says nothing, and the per-instance table (the report's error table)
-  already shows it. So stores with one seed per size report exactly what they did before.
+* The per-size section (:mod:`easdst.bench.study_report`) appears only when some size has at
+  least two instances made from generator seeds: with one instance an interval says nothing,
+  and the per-instance table (the report's error table) already shows it; a set of instance
+  files (``instances/small/``) is not a family of seeds. So the committed stores (one seed per
+  size, or files) report exactly what they did before.
 * ``time_med`` is the median wall time of the instance's runs: the first run in a fresh worker
   process pays numba's compilation (measured: 90 s for APSO, 20-186 s for ig under load 7,
   against 0.05 s and the 1-2 s budget of the other runs), which a mean would report as speed.

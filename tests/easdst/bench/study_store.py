@@ -9,6 +9,7 @@ construction GA is the most accurate paper heuristic, APSO the fastest, EA plans
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -27,10 +28,16 @@ METHODS = {
 }
 
 
-def make_study_store(path: Path, *, seeds: int = 6, runs: int = 3, name: str = "study-t") -> Path:
-    """Write the store (see the module docstring) and return its path."""
+def make_study_store(
+    path: Path, *, seeds: int = 6, runs: int = 3, name: str = "study-t", kind: str = "preset"
+) -> Path:
+    """Write the store (see the module docstring) and return its path; ``kind`` is what the
+    stored config says the instances are (``preset``: generator seeds, ``file``: files)."""
     rng = np.random.default_rng(5)
-    store = ResultStore.create(path, "h", {"name": name, "planned_runs": "0"})
+    ids = [f"paper-a-m{m}-s{s}" for m in (10, 20) for s in range(seeds)]
+    config = {"instances": [{"id": i, "kind": kind, "options": {}} for i in ids]}
+    meta = {"name": name, "planned_runs": "0", "config_normalised": json.dumps(config)}
+    store = ResultStore.create(path, "h", meta)
     with store:
         for m in (10, 20):
             for s in range(seeds):

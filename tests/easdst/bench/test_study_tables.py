@@ -54,3 +54,9 @@ def test_the_report_gains_the_interval_section_only_with_several_seeds_per_size(
     out1, _ = write_report(one, tmp_path / "rep-one", figures_too=False)
     assert not (out1 / "tables" / "per-size-intervals.csv").exists()
     assert build_report(one).true_table is not None
+
+
+def test_instance_files_are_not_a_family_of_seeds_and_get_no_interval_section(tmp_path):
+    files = make_study_store(tmp_path / "files.sqlite", seeds=5, runs=1, kind="file")
+    out, _ = write_report(files, tmp_path / "rep", figures_too=False)
+    assert not (out / "tables" / "per-size-intervals.csv").exists()
