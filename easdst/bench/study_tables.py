@@ -134,7 +134,7 @@ def display_table(table: pd.DataFrame) -> pd.DataFrame:
     """The per-size table with ``mean [low, high]`` text cells (Markdown and HTML)."""
     if table.empty:
         return table
-    axis = size_axis(table)
+    axis = "n_tasks" if "n_tasks" in table else "n_robots"  # per_size_table keeps one axis
     out = table[[*METHOD, axis, "instances", "proven_refs"]].copy()
     for name in VALUES:
         out[name] = [

@@ -7,7 +7,7 @@ import pytest
 from easdst.bench.metrics import attach_references, runs_frame
 from easdst.bench.report import build_report, write_report
 from easdst.bench.store import ResultStore
-from easdst.bench.study_tables import instance_values, per_size_table
+from easdst.bench.study_tables import display_table, instance_values, per_size_table
 from tests.easdst.bench.study_store import make_study_store
 
 
@@ -60,3 +60,12 @@ def test_instance_files_are_not_a_family_of_seeds_and_get_no_interval_section(tm
     files = make_study_store(tmp_path / "files.sqlite", seeds=5, runs=1, kind="file")
     out, _ = write_report(files, tmp_path / "rep", figures_too=False)
     assert not (out / "tables" / "per-size-intervals.csv").exists()
+
+
+def test_one_size_with_several_seeds_gets_the_section_too(tmp_path):
+    path = make_study_store(tmp_path / "s.sqlite", seeds=3, runs=1)
+    with ResultStore.open(path) as store:
+        runs = attach_references(runs_frame(store.runs(), store.instances()), store.references())
+    runs = runs[runs["n_tasks"] == 20]
+    table = display_table(per_size_table(instance_values(runs)))
+    assert list(table["M"].unique()) == [20] and (table["instances"] == 3).all()
