@@ -5,7 +5,9 @@
   band; EA left, EU right.
 * :func:`anytime` - anytime curves at equal time: from the stored ``incumbents`` traces
   (``[[t, objective], ...]``), the mean over runs of the incumbent's relative error (%) to the
-  reference at each time, on the largest size; a run counts from its first incumbent on.
+  reference at each time, on the largest size; a run counts from its first feasible incumbent
+  on (as in :func:`easdst.bench.figures.convergence`, a value above three times the reference
+  is an infeasible incumbent on the decoder's penalty scale, not drawn).
   Methods without traces (the study's heuristics store per-iteration histories, not timed
   traces) are not drawn.
 * :func:`ea_versus_eu` - mean executed makespan (s) of EA and EU plans per method against the
@@ -34,6 +36,7 @@ from easdst.bench.study_tables import per_size_table  # noqa: E402
 
 _AXIS = {"n_tasks": "number of tasks M", "n_robots": "number of robots N"}
 DPI = 90
+PENALTY_FACTOR = 3.0  # a trace value above 3 x the reference is the decoder's penalty scale
 
 
 def _label(alg: str, setting: str) -> str:
@@ -88,40 +91,57 @@ def _trace_at(trace: list[list[float]], grid: np.ndarray) -> np.ndarray:
     return np.where(idx >= 0, objs[np.clip(idx, 0, None)], np.nan)
 
 
-def anytime(runs: pd.DataFrame, out: Path, name: str = "anytime") -> Path | None:
-    """Mean relative error (%) of the incumbent over time, largest size, EA (module doc)."""
+def anytime_curves(runs: pd.DataFrame) -> tuple[str, int, np.ndarray, dict[str, np.ndarray]]:
+    """The curves :func:`anytime` draws: (size axis, size, time grid, {method: mean error %}).
+
+    Empty dict when no run has a trace and a reference.
+    """
+    empty: dict[str, np.ndarray] = {}
     if runs.empty or "incumbents" not in runs:
-        return None
+        return "n_tasks", 0, np.zeros(0), empty
     traced = runs[runs["incumbents"].map(lambda t: isinstance(t, list) and len(t) > 0)]
     traced = traced[traced["energy"] == "EA"] if (traced["energy"] == "EA").any() else traced
     if traced.empty:
-        return None
+        return "n_tasks", 0, np.zeros(0), empty
     axis = size_axis(traced)
-    traced = traced[traced[axis] == traced[axis].max()]
+    size = int(traced[axis].max())
+    traced = traced[traced[axis] == size]
     horizon = float(pd.to_numeric(traced["runtime_s"], errors="coerce").max())
     if not math.isfinite(horizon) or horizon <= 0:
-        return None
+        return axis, size, np.zeros(0), empty
     grid = np.linspace(0.0, horizon, 200)
-    fig, ax = plt.subplots(figsize=(6.0, 3.8))
-    for i, ((alg, setting), sub) in enumerate(traced.groupby(["algorithm", "setting"])):
+    out: dict[str, np.ndarray] = {}
+    for (alg, setting), sub in traced.groupby(["algorithm", "setting"]):
         curves = []
         for trace, ref in zip(sub["incumbents"], sub["ref"], strict=True):
             if ref is None or pd.isna(ref) or float(ref) <= 0:
                 continue
-            curves.append((_trace_at(trace, grid) - float(ref)) / float(ref) * 100.0)
+            value = _trace_at(trace, grid)
+            value = np.where(value > PENALTY_FACTOR * float(ref), np.nan, value)
+            curves.append((value - float(ref)) / float(ref) * 100.0)
         if not curves:
             continue
         stack = np.vstack(curves)
         counts = np.isfinite(stack).sum(axis=0)
-        mean = np.where(counts > 0, np.nansum(stack, axis=0) / np.maximum(counts, 1), np.nan)
-        ax.plot(grid, mean, color=f"C{i % 10}", label=_label(alg, setting))
+        total = np.where(np.isfinite(stack), stack, 0.0).sum(axis=0)
+        out[_label(str(alg), str(setting))] = np.where(
+            counts > 0, total / np.maximum(counts, 1), np.nan
+        )
+    return axis, size, grid, out
+
+
+def anytime(runs: pd.DataFrame, out: Path, name: str = "anytime") -> Path | None:
+    """Mean relative error (%) of the incumbent over time, largest size, EA (module doc)."""
+    axis, size, grid, curves = anytime_curves(runs)
+    if not curves:
+        return None
+    fig, ax = plt.subplots(figsize=(6.0, 3.8))
+    for i, (label, mean) in enumerate(curves.items()):
+        ax.plot(grid, mean, color=f"C{i % 10}", label=label)
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("incumbent vs reference (%), mean over runs")
-    ax.set_title(f"Anytime, EA, {'M' if axis == 'n_tasks' else 'N'} = {traced[axis].max()}")
+    ax.set_title(f"Anytime, EA, {'M' if axis == 'n_tasks' else 'N'} = {size}")
     ax.grid(alpha=0.3)
-    if not ax.lines:
-        plt.close(fig)
-        return None
     ax.legend(fontsize=6)
     out.mkdir(parents=True, exist_ok=True)
     return _save(fig, out / f"{name}.png")

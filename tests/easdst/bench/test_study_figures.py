@@ -53,3 +53,18 @@ def test_the_report_links_the_study_figures(frames, tmp_path):
     text = (out / "report.md").read_text()
     for name in ("certified-gap.png", "anytime.png", "ea-eu-executed.png"):
         assert f"figures/{name}" in text and (out / "figures" / name).exists()
+
+
+def test_penalty_scale_incumbents_are_not_averaged_into_the_anytime_curve(frames):
+    import numpy as np
+
+    _, runs, _ = frames
+    spiked = runs.copy()
+    spiked["incumbents"] = [
+        [[0.0, 1e9], *trace] if isinstance(trace, list) else trace for trace in spiked["incumbents"]
+    ]
+    axis, size, grid, curves = study_figures.anytime_curves(spiked)
+    assert (axis, size) == ("n_tasks", 20) and grid.size == 200
+    assert curves and all(np.nanmax(c) < 100.0 for c in curves.values())
+    # the synthetic IG trace ends 1-2 % above its reference (study_store: offset 0.01)
+    assert 1.0 <= curves["IG"][-1] <= 2.0
