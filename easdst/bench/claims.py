@@ -53,8 +53,11 @@ Verdict rules (written here, applied by :func:`verdict`):
   is **not supported** (the direction holds, the size does not; the numbers say which).
 * **not supported** iff the interval lies entirely on the other side of the threshold (the
   opposite holds), or for (a) it excludes 15.
-* **inconclusive** otherwise: an interval across the threshold, p >= 0.05 after Holm, fewer
-  than five instances ("too few instances"), or all differences zero.
+* **inconclusive** otherwise: an interval across the threshold, p >= 0.05 after Holm, or all
+  differences zero; and always with fewer than five instances ("too few instances"), whatever
+  the interval says (one instance gives a zero-width interval).
+* Executed makespans are those of the stochastic execution whether or not a robot ran flat
+  (as in the report's EA-versus-EU table); runs with a failure are what (d) counts.
 * (f) rows without a pair test (the closest method itself) say **measured**.
 
 Runs are classified by their stored parameters, not their names: a paper-protocol run is
@@ -107,8 +110,8 @@ def verdict(
     """The verdict of one line (rules in the module docstring)."""
     if test is None:
         return "measured"
-    if interval.n == 0 or math.isnan(interval.low):
-        return "inconclusive"
+    if interval.n == 0 or math.isnan(interval.low) or test.note == TOO_FEW:
+        return "inconclusive"  # one or two instances: a degenerate interval decides nothing
     above, below = interval.low > threshold, interval.high < threshold
     claimed, opposite = (above, below) if direction == "above" else (below, above)
     if opposite:
@@ -217,8 +220,10 @@ def _pairs(
 ) -> list[Claim]:
     """One line per other paper heuristic: ``other - best > 0`` per instance (EA, EU mean)."""
     sub = _paper(values)
-    table = sub.pivot_table(index="instance", columns="algorithm", values=column)
     out: list[Claim] = []
+    if sub.empty:
+        return out
+    table = sub.pivot_table(index="instance", columns="algorithm", values=column)
     if best not in table.columns:
         return out
     for other in sorted(c for c in table.columns if c != best):
@@ -248,10 +253,8 @@ def claim_success(scenario: str, values: pd.DataFrame) -> Claim:
     """(d): the fraction of EA runs of the paper heuristics without failure, in %."""
     sub = _paper(values)
     sub = sub[sub["energy"] == "EA"]
-    rate = sub.groupby("instance").apply(
-        lambda g: 100.0 * float((g["success"] * g["runs"]).sum() / g["runs"].sum()),
-        include_groups=False,
-    )
+    weighted = (sub["success"] * sub["runs"]).groupby(sub["instance"]).sum()
+    rate = (100.0 * weighted / sub.groupby("instance")["runs"].sum()).dropna()
     iv = bootstrap_mean(rate)
     runs = int(sub["runs"].sum())
     test = _wilcoxon(

@@ -71,6 +71,7 @@ def test_too_few_instances_give_inconclusive_lines_not_p_values(tmp_path):
     table = build_claims([store])  # 2 instances in all
     gain = _line(table, "(a)")
     assert "too few instances" in gain["test"] and gain["verdict"] == "inconclusive"
+    assert set(table["verdict"]) <= {"inconclusive", "measured"}  # never decided on 2 instances
 
 
 @pytest.mark.slow
