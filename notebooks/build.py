@@ -240,7 +240,7 @@ if "paper-scenario-b" in reports:
 
 `easdst report claims` (module `easdst.bench.claims`) gives each claim per scenario: the
 numbers, the 95 % bootstrap interval over instances, a one-sided Wilcoxon signed-rank test
-over the instances (Holm-adjusted within the scenario) and the verdict (supported / not
+over the instances (Holm-adjusted over the pairs of each claim) and the verdict (supported / not
 supported / inconclusive; the rules are in the module docstring). It reads the study stores
 (`results/study-*`, several generator seeds per size) when they are committed, else the
 paper-reproduction stores (one seed per size: the tests then pool the sizes)."""),

@@ -48,7 +48,9 @@ Verdict rules (written here, applied by :func:`verdict`):
 
 * **supported** iff the 95 % interval of the claimed quantity lies entirely on the claimed
   side of its threshold (0 for differences, 99 % for (d)) AND the one-sided Wilcoxon p,
-  Holm-adjusted over every test of that scenario's table, is < 0.05. For (a) also 15 % must lie
+  Holm-adjusted over the pairs of that claim in that scenario (GA against APSO and PSO are
+  one family of two; (f) one family of every method against the closest), is < 0.05. A claim
+  is one question and corrects for its own pairs; the scenarios are separate studies. For (a) also 15 % must lie
   in the interval (the claim is a size); an interval entirely above 0 but not containing 15
   is **not supported** (the direction holds, the size does not; the numbers say which).
 * **not supported** iff the interval lies entirely on the other side of the threshold (the
@@ -358,7 +360,7 @@ def claim_decoder_share(scenario: str, values: pd.DataFrame) -> list[Claim]:
 
 
 def scenario_claims(scenario: str, values: pd.DataFrame) -> list[Claim]:
-    """Every claim of one scenario, with Holm's adjustment over its tests."""
+    """Every claim of one scenario, with Holm's adjustment within each claim's pairs."""
     if values.empty:
         return []
     claims: list[Claim] = [claim_ea_gain(scenario, values, paper_only=True)]
@@ -372,11 +374,15 @@ def scenario_claims(scenario: str, values: pd.DataFrame) -> list[Claim]:
 
 
 def _holm(claims: list[Claim]) -> list[Claim]:
-    tested = [c.test for c in claims if c.test is not None]
-    adjusted = iter(holm(tested))
+    """Holm's adjustment within each claim's family of pairs (the claim's letter, ``(b)``)."""
+    families: dict[str, list[Claim]] = {}
     for c in claims:
         if c.test is not None:
-            c.test = next(adjusted)
+            families.setdefault(c.claim.split(")")[0], []).append(c)
+    for members in families.values():
+        tests = [c.test for c in members if c.test is not None]
+        for c, adjusted in zip(members, holm(tests), strict=True):
+            c.test = adjusted
     return claims
 
 
@@ -429,7 +435,7 @@ def write_claims(stores: Sequence[str | Path], output: str | Path) -> pd.DataFra
         "",
         "Made by `easdst report claims " + " ".join(str(Path(s)) for s in stores) + "`. "
         "Means over instances with 95 % percentile bootstrap intervals (B = 10,000, seeded); "
-        "Wilcoxon signed-rank over instances, Holm-adjusted per scenario; verdict rules in "
+        "Wilcoxon signed-rank over instances, Holm-adjusted over each claim's pairs; verdict rules in "
         "`easdst/bench/claims.py`.",
         "",
         markdown_table(table),

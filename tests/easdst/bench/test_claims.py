@@ -96,3 +96,15 @@ def test_the_cli_writes_the_markdown_table(study, tmp_path):
 def test_write_claims_returns_what_it_wrote(study, tmp_path):
     table = write_claims([study], tmp_path / "c.md")
     assert len(table) == (tmp_path / "c.md").read_text().count("| study-t |")
+
+
+def test_holm_corrects_within_a_claims_pairs_not_across_claims(study):
+    from easdst.bench.claims import load_values, scenario_claims
+
+    claims = scenario_claims(*load_values(study))
+    (a,) = [c for c in claims if c.claim.startswith("(a)")]
+    assert a.test is not None and a.test.p_holm == a.test.p  # a family of one
+    b = [c.test for c in claims if c.claim.startswith("(b)")]
+    assert len(b) == 2 and all(t is not None and t.p is not None for t in b)
+    smaller = min(t.p for t in b)
+    assert min(t.p_holm for t in b) == pytest.approx(min(1.0, 2 * smaller))  # m = 2, not all
