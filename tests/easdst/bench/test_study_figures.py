@@ -46,7 +46,6 @@ def test_nothing_to_draw_gives_no_file(frames, tmp_path):
     assert study_figures.anytime(runs.assign(incumbents=None), tmp_path) is None
 
 
-@pytest.mark.slow
 def test_the_report_links_the_study_figures(frames, tmp_path):
     path, _, _ = frames
     out, _ = write_report(path, tmp_path / "rep")
