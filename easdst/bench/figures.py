@@ -143,5 +143,9 @@ def _history_curves(histories: pd.Series) -> list[list[float]]:
         best = h.get("best") if isinstance(h, dict) else None
         if not best:
             continue
-        out.append([float(v) if v is not None else float("nan") for v in best])
+        curve = [float(v) if v is not None else float("nan") for v in best]
+        stride = int(h.get("stride", 1))
+        if stride > 1:  # a thinned history (runner.thin_history): back to one value per iteration
+            curve = list(np.repeat(curve, stride))
+        out.append(curve)
     return out

@@ -213,12 +213,34 @@ def result_row(spec: RunSpec, config_hash: str, result: Result) -> RunRow:
     row.iterations = result.iterations
     history = result.history
     if history is not None:
-        row.history = {k: v for k, v in (("best", history.best), ("mean", history.mean)) if v}
-        row.history = row.history or None
+        row.history = thin_history(history.best, history.mean)
     row.incumbents = incumbent_trace(result.trace)
     if result.schedule is not None:
         row.verified = 1 if result.verified else 0
     return row
+
+
+HISTORY_POINTS = 256
+"""Most points of a stored per-iteration history (keeps stores compact: a 1 s fair-protocol
+run iterates thousands of times). A longer history is stored every ``stride``-th iteration
+(0, stride, 2 stride, ..., and the last), with ``stride`` in the row; ``iterations`` keeps the
+true count."""
+
+
+def thin_history(best: list[Any] | None, mean: list[Any] | None) -> dict[str, Any] | None:
+    """The stored history: ``best`` and ``mean`` per iteration, thinned to ``HISTORY_POINTS``."""
+    lists = {k: list(v) for k, v in (("best", best), ("mean", mean)) if v}
+    if not lists:
+        return None
+    n = max(len(v) for v in lists.values())
+    stride = -(-n // HISTORY_POINTS)
+    if stride <= 1:
+        return lists
+    out: dict[str, Any] = {
+        k: v[::stride] + ([v[-1]] if (len(v) - 1) % stride else []) for k, v in lists.items()
+    }
+    out["stride"] = stride
+    return out
 
 
 def incumbent_trace(trace: list[tuple[float, float]] | None) -> list[list[float]] | None:
