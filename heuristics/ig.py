@@ -37,7 +37,15 @@ solution (after ruin, recreate and local search) whose decoded schedule charges 
 scored again with charging decisions from the exact per-robot DP
 (:mod:`easdst.decoder.charging_dp`, :class:`DpScorer`: each robot's sequence with the chargers'
 slots booked by the other robots); acceptance and the incumbent use the better of the two, and
-the result's schedule is the DP's when it is the better. ``charge_rule=decoder``: the decoder's
+the result's schedule is the DP's when it is the better. While the current solution charges
+(or fails), half of the iterations instead ruin and recreate with every insertion, relocate and
+swap scored by the DP (``Search._dp_propose``, in Python): the decoder charges only when its
+reserve test fails, so an assignment whose robots should charge early decodes poorly and the
+decoder-guided moves never go there. Measured on ``instances/small`` and the tests' 30 random
+small instances (3 seeds, 5,000 evaluations): the proven fixed-sequence optimum in 102 of 108
+runs without this operator, 106 of 108 with it; both misses of the old search were on instances
+where the optimum's assignment decodes to 6320 ds (DP: the optimum, 5851) and to an infeasible
+penalty (DP: 6294). Each DP scoring counts as one evaluation. ``charge_rule=decoder``: the decoder's
 rule alone (reserve test of Eq 6, charge to E_max, or under ``partial`` the decoder's lookahead
 charge) with the charger-slot rule of SPEC section 5. ``charge_rule=paper``: the paper's
 reserve rule with full charges even under ``partial``.
@@ -55,7 +63,7 @@ the best rule per instance was 1.0010 for constant T = 0.5, 1.0011 for better, 1
 constant T = 2 and for late acceptance (L = 50). The rules are within 0.3 % of each other.
 
 **Budget**: ``options.time_limit`` seconds of wall time, ``params["evaluations"]`` decoder calls
-(each resumed decode counts as one), or ``params["iterations"]``; whichever ends first. Without
+(each resumed decode counts as one, and so does each DP scoring), or ``params["iterations"]``; whichever ends first. Without
 any, 1,000 iterations. **Start**: greedy dispatch (:func:`easdst.decoder.greedy.greedy_assignment`,
 with the same wait repair), or ``options.warm_start``'s assignment (and, under ``free``, its
 per-robot task order) when it is complete.
@@ -287,8 +295,10 @@ class Search:
                self.score, self.count, self.end, self.late)  # fmt: skip
         self.best_assign[:] = self.assign
         self.best_order[:] = self.order
+        self.rng = np.random.default_rng(seed)
         if self.scorer is not None:
             value, plans = self.scorer.score(self.assign, self.order, float(self.score[0]))
+            self.count[1] += 1
             self.score[0] = self.score[2] = value
             self.late[:] = value
             self.best_plans = plans
@@ -308,17 +318,114 @@ class Search:
         for _ in range(iterations):  # charging by the DP: accept on the DP's makespan
             if evaluations and self.count[1] >= evaluations:
                 break
-            pen, sec = _propose(settings, self.assign, self.order, self.pos, self.inst,
-                                self.flags, self.work, self.rec, self.cur, self.count, self.end,
-                                self.near, self.cand, self.removed, *self.keep)  # fmt: skip
-            value, plans = pen, None
-            if self._charging_matters(pen):
-                value, plans = self.scorer.score(self.assign, self.order, pen)
+            plans: list[RobotPlan] | None = None
+            if self._charging_matters(float(self.score[0])) and self.rng.random() < 0.5:
+                value, sec, plans = self._dp_propose(p)
+            else:
+                pen, sec = _propose(settings, self.assign, self.order, self.pos, self.inst,
+                                    self.flags, self.work, self.rec, self.cur, self.count,
+                                    self.end, self.near, self.cand, self.removed,
+                                    *self.keep)  # fmt: skip
+                value = pen
+                if self._charging_matters(pen):
+                    value, plans = self._dp_score(pen)
             code = _settle(settings[2], value, sec, self.assign, self.order, self.pos, self.rec,
                            self.cur, self.score, self.count, self.end, self.late,
                            self.best_assign, self.best_order, *self.keep)  # fmt: skip
             if code == 2:
                 self.best_plans = plans
+
+    def _dp_score(self, decoder_value: float) -> tuple[float, list[RobotPlan] | None]:
+        """The scorer's value of the current arrays (one DP scoring counts as one evaluation)."""
+        assert self.scorer is not None
+        self.count[1] += 1
+        return self.scorer.score(self.assign, self.order, decoder_value)
+
+    def _dp_value(self) -> tuple[float, float, list[RobotPlan] | None]:
+        """``(value, secondary, plans)`` of the arrays as they are, the DP's when better.
+
+        A full decode into the scratch records (the current solution's records stay in
+        ``cur`` and are copied back), then the DP; the secondary score is the sum of squared
+        robot end times of whichever schedule gives the value."""
+        pen, sec, k0, _ = _decode(0, self.assign, self.order, self.inst, self.flags, self.work,
+                                  self.rec, self.count)  # fmt: skip
+        _undo(k0, self.rec, self.cur)
+        value, plans = self._dp_score(pen)
+        if plans is not None:
+            sec = float(sum(float(pl.end) ** 2 for pl in plans))
+        return value, sec, plans
+
+    def _dp_propose(self, p: IgParams) -> tuple[float, float, list[RobotPlan] | None]:
+        """Ruin and recreate, then relocate / swap off the critical robot, all scored by the DP.
+
+        The decoder-guided proposal (:func:`_propose`) cannot see assignments whose decoded
+        schedule is poor only because the decoder charges late (at the reserve test) where the
+        DP charges early: measured on two short-battery instances of the tests, the proven
+        optimum's assignment decodes to 6320 ds and to an infeasible penalty, while the DP gives
+        the optimum, 5851 and 6294 ds, and three to four tasks lie on other robots than in the
+        decoder-guided best. This operator (drawn with probability 1/2 while the current
+        solution charges) inserts each removed task on the robot with the best DP value, so the
+        search can walk there. Robots change, the decode order does not (under ``free`` a task
+        keeps its position)."""
+        m, n = len(self.assign), self.compiled.n_robots
+        _snapshot(self.assign, self.order, self.cur, self.end, self.count, *self.keep)
+        d = min(m, p.ruin_min + int(self.rng.integers(p.ruin_max - p.ruin_min + 1)))
+        k = _ruin(d, int(self.rng.integers(3)), self.assign, self.near, self.end, self.removed)
+        removed = self.removed[:k].copy()
+        self.rng.shuffle(removed)
+        self.assign[removed] = -1
+        best: tuple[float, float, list[RobotPlan] | None] = (np.inf, np.inf, None)
+        for o in removed:  # best insertion by the DP
+            best, best_r = (np.inf, np.inf, None), 0
+            for r in range(n):
+                self.assign[o] = r
+                got = self._dp_value()
+                if got[:2] < best[:2]:
+                    best, best_r = got, r
+            self.assign[o] = best_r
+        for _ in range(p.ls_rounds):  # first-improvement relocate, then swap
+            crit = self._dp_critical(best)
+            move = self._dp_move(crit, best)
+            if move is None:
+                break
+            best = move
+        _refresh(self.assign, self.order, self.inst, self.flags, self.work, self.rec, self.cur,
+                 self.end, self.count)  # fmt: skip
+        return best
+
+    def _dp_critical(self, scored: tuple[float, float, list[RobotPlan] | None]) -> int:
+        """The robot that ends last in the scored schedule (DP plans, else the decoder's)."""
+        if scored[2] is not None:
+            return int(max(scored[2], key=lambda pl: pl.end).robot)
+        _, _, k0, _ = _decode(0, self.assign, self.order, self.inst, self.flags, self.work,
+                              self.rec, self.count)  # fmt: skip
+        _undo(k0, self.rec, self.cur)
+        return int(np.argmax(self.work[1]))
+
+    def _dp_move(
+        self, crit: int, scored: tuple[float, float, list[RobotPlan] | None]
+    ) -> tuple[float, float, list[RobotPlan] | None] | None:
+        """The first relocate or swap of a task of ``crit`` that improves ``scored`` (applied),
+        or None (nothing changed)."""
+        own = np.flatnonzero(self.assign == crit)
+        for o in own:
+            for r in range(self.compiled.n_robots):
+                if r == crit:
+                    continue
+                self.assign[o] = r
+                got = self._dp_value()
+                if got[:2] < scored[:2]:
+                    return got
+            self.assign[o] = crit
+        for o in own:
+            for o2 in np.flatnonzero(self.assign != crit):
+                r2 = self.assign[o2]
+                self.assign[o], self.assign[o2] = r2, crit
+                got = self._dp_value()
+                if got[:2] < scored[:2]:
+                    return got
+                self.assign[o], self.assign[o2] = crit, r2
+        return None
 
     def _charging_matters(self, penalty: float) -> bool:
         """The DP can only do better when the decoder charges or fails: with no charge the
@@ -850,16 +957,31 @@ def _local_search(rounds, assign, order, pos, free, inst, flags, work, rec, cur,
 
 
 @njit(cache=True)
-def _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end, near, cand,
-             removed, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
-    """Ruin, recreate and local search from the current solution (kept in ``keep_*``)."""
-    ruin_min, ruin_max, ls_rounds, free = settings[0], settings[1], settings[3], settings[4] == 1
-    m = assign.shape[0]
+def _snapshot(assign, order, cur, end, count, keep_assign, keep_order, keep_cur, keep_end):
+    # pragma: no cover - compiled
+    """Keep the current solution (``_settle`` goes back to it on rejection)."""
     keep_assign[:] = assign
     keep_order[:] = order
     keep_cur[:, :] = cur
     keep_end[:] = end
     count[4] = count[3]
+
+
+@njit(cache=True)
+def _refresh(assign, order, inst, flags, work, rec, cur, end, count):  # pragma: no cover
+    """Decode the arrays from position 0 and make them the current solution's records."""
+    pen, sec, k0, placed = _decode(0, assign, order, inst, flags, work, rec, count)
+    _keep(0, placed, work, rec, cur, end, count)
+    return pen, sec
+
+
+@njit(cache=True)
+def _propose(settings, assign, order, pos, inst, flags, work, rec, cur, count, end, near, cand,
+             removed, keep_assign, keep_order, keep_cur, keep_end):  # pragma: no cover  # fmt: skip
+    """Ruin, recreate and local search from the current solution (kept in ``keep_*``)."""
+    ruin_min, ruin_max, ls_rounds, free = settings[0], settings[1], settings[3], settings[4] == 1
+    m = assign.shape[0]
+    _snapshot(assign, order, cur, end, count, keep_assign, keep_order, keep_cur, keep_end)
     d = min(m, ruin_min + np.random.randint(ruin_max - ruin_min + 1))
     n = _ruin(d, np.random.randint(3), assign, near, end, removed)
     for i in range(n):

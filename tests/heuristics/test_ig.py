@@ -141,15 +141,13 @@ def test_ig_on_the_decoder_reaches_the_decoder_space_optimum_in_95_percent_of_ru
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 102 of 108 runs (94.4 %) with charging by the DP (the decoder's rule: 90 "
-    "of 108): two short-battery instances where the decoder-guided search does not visit the "
-    "optimal assignment within 5,000 evaluations",
-)
 def test_ig_with_dp_charging_reaches_the_proven_fixed_sequence_optimum_in_95_percent_of_runs(
     small_cases,
 ):
+    """Measured 106 of 108 runs (98.1 %); 102 of 108 before the DP-scored ruin and recreate
+    (``heuristics.ig.Search._dp_propose``): the proven optimum of two short-battery instances
+    lies in ig's space (its assignment scored by the DP gives it) but the decoder-guided
+    proposals never reached it."""
     hits = runs = 0
     for ci, optimum in small_cases:
         for seed in range(3):
