@@ -39,7 +39,7 @@ scored again with charging decisions from the exact per-robot DP
 slots booked by the other robots); acceptance and the incumbent use the better of the two, and
 the result's schedule is the DP's when it is the better. While the current solution charges
 (or fails), half of the iterations instead ruin and recreate with every insertion, relocate and
-swap scored by the DP (``Search._dp_propose``, in Python): the decoder charges only when its
+(sampled) swap scored by the DP (``Search._dp_propose``, in Python): the decoder charges only when its
 reserve test fails, so an assignment whose robots should charge early decodes poorly and the
 decoder-guided moves never go there. Measured on ``instances/small`` and the tests' 30 random
 small instances (3 seeds, 5,000 evaluations): the proven fixed-sequence optimum in 102 of 108
@@ -277,6 +277,9 @@ class Search:
         self.end = np.zeros(n, dtype=np.int64)  # robot end times of the current solution
         self.late = np.zeros(1, dtype=np.float64)
         self.best_makespan = -1
+        # the Python-side DP moves stop here: perf_counter() deadline, evaluation budget
+        self.deadline = np.inf
+        self.max_evals = 0
 
     def begin(
         self, assign: np.ndarray, order: np.ndarray, temperature: float, p: IgParams, seed: int
@@ -315,8 +318,9 @@ class Search:
                      self.count, self.end, self.late, self.near, self.best_assign,
                      self.best_order, self.cand, self.removed, *self.keep)  # fmt: skip
             return
+        self.max_evals = evaluations
         for _ in range(iterations):  # charging by the DP: accept on the DP's makespan
-            if evaluations and self.count[1] >= evaluations:
+            if self._out_of_budget():
                 break
             plans: list[RobotPlan] | None = None
             if self._charging_matters(float(self.score[0])) and self.rng.random() < 0.5:
@@ -334,6 +338,13 @@ class Search:
                            self.best_assign, self.best_order, *self.keep)  # fmt: skip
             if code == 2:
                 self.best_plans = plans
+
+    def _out_of_budget(self) -> bool:
+        """The wall-time deadline or the evaluation budget is reached (the DP-scored moves
+        cost ~0.2 ms each, so they check it between moves, not only between iterations)."""
+        if self.max_evals and self.count[1] >= self.max_evals:
+            return True
+        return time.perf_counter() >= self.deadline
 
     def _dp_score(self, decoder_value: float) -> tuple[float, list[RobotPlan] | None]:
         """The scorer's value of the current arrays (one DP scoring counts as one evaluation)."""
@@ -384,6 +395,8 @@ class Search:
                     best, best_r = got, r
             self.assign[o] = best_r
         for _ in range(p.ls_rounds):  # first-improvement relocate, then swap
+            if self._out_of_budget():
+                break
             crit = self._dp_critical(best)
             move = self._dp_move(crit, best)
             if move is None:
@@ -405,20 +418,34 @@ class Search:
     def _dp_move(
         self, crit: int, scored: tuple[float, float, list[RobotPlan] | None]
     ) -> tuple[float, float, list[RobotPlan] | None] | None:
-        """The first relocate or swap of a task of ``crit`` that improves ``scored`` (applied),
-        or None (nothing changed)."""
+        """The first relocate of a task of ``crit`` to another robot, or swap with another
+        robot's task, that improves ``scored`` (applied), or None (nothing changed).
+
+        Each task of ``crit`` is swapped with at most ``2 N`` tasks of the other robots, drawn
+        at random: scored by the DP (~0.2 ms each) all ``|own| * M`` swaps left 4 iterations
+        per second at N = 4, M = 30 (34 with the sample); without swaps the small-instance
+        target fell from 106 to 104 of 108 runs."""
         own = np.flatnonzero(self.assign == crit)
         for o in own:
             for r in range(self.compiled.n_robots):
                 if r == crit:
                     continue
+                if self._out_of_budget():
+                    self.assign[o] = crit
+                    return None
                 self.assign[o] = r
                 got = self._dp_value()
                 if got[:2] < scored[:2]:
                     return got
             self.assign[o] = crit
-        for o in own:
-            for o2 in np.flatnonzero(self.assign != crit):
+        n = self.compiled.n_robots
+        for o in own:  # swaps with at most 2 N tasks of other robots, drawn at random
+            others = np.flatnonzero(self.assign != crit)
+            if len(others) > 2 * n:
+                others = self.rng.choice(others, size=2 * n, replace=False)
+            for o2 in others:
+                if self._out_of_budget():
+                    return None
                 r2 = self.assign[o2]
                 self.assign[o], self.assign[o2] = r2, crit
                 got = self._dp_value()
@@ -562,6 +589,8 @@ def _run(
             break
         if time_limit is not None and time.perf_counter() - t0 >= time_limit:
             break
+        if time_limit is not None:
+            state.deadline = t0 + time_limit
         todo = chunk if not iterations else min(chunk, iterations - done)
         c0 = time.perf_counter()
         state.chunk(p, todo, p.evaluations)

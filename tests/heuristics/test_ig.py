@@ -144,7 +144,7 @@ def test_ig_on_the_decoder_reaches_the_decoder_space_optimum_in_95_percent_of_ru
 def test_ig_with_dp_charging_reaches_the_proven_fixed_sequence_optimum_in_95_percent_of_runs(
     small_cases,
 ):
-    """Measured 106 of 108 runs (98.1 %); 102 of 108 before the DP-scored ruin and recreate
+    """Measured 106 of 108 runs (98.1 %; 104 without the DP-scored swaps); 102 of 108 before the DP-scored ruin and recreate
     (``heuristics.ig.Search._dp_propose``): the proven optimum of two short-battery instances
     lies in ig's space (its assignment scored by the DP gives it) but the decoder-guided
     proposals never reached it."""
