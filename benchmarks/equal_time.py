@@ -18,6 +18,14 @@ Protocol (the full one is the default; ``--quick`` and the size flags shrink it)
   CP-SAT bound of the runs); mean relative difference to greedy; a Wilcoxon signed-rank test
   (scipy, two-sided) of ``ig``'s per-instance mean against each other method's, over the
   instances; anytime curves (best so far / best known - 1, mean over runs, per scenario).
+* **Warm-up**: before anything is timed, :func:`heuristics.warmup.warm_up` compiles (or loads)
+  every heuristic's Numba kernels; its duration is printed and written to ``summary.md``.
+  Without it the first runs of a process paid the compilation inside their budget (118-141 s
+  for ig and 36-45 s for APSO at a 1 s limit in the first committed run).
+* **Quick slice** (``--quick``): Scenario A M = 20, 40 and Scenario B N = 6, 10, generator seed
+  0, one run of ``ig`` and ``apso-tuned`` at 1 s, no CP-SAT, no validation case; prints ig's
+  mean against greedy as a ratio per instance. About half a minute; written to a temporary
+  folder unless ``--out`` is given.
 * **Free sequences** (``--free-check``): APSO, PSO, GA with ``--sequence free`` at paper
   settings on every Scenario A and B instance, next to greedy's status.
 
@@ -38,6 +46,7 @@ import json
 import os
 import platform
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,8 +62,21 @@ from easdst.generate import generate  # noqa: E402
 from easdst.result import Result, Variant  # noqa: E402
 from easdst.solvers import solve  # noqa: E402
 from heuristics.base import spawn_seeds  # noqa: E402
+from heuristics.warmup import warm_up  # noqa: E402
 
 HEURISTICS = ("apso", "pso", "ga")
+METHODS = ["ig"] + list(HEURISTICS) + [f"{h}-tuned" for h in HEURISTICS]
+QUICK = {
+    "seconds": [1.0],
+    "decodes": [],
+    "runs": 1,
+    "seeds": 1,
+    "a_sizes": [20, 40],
+    "b_sizes": [6, 10],
+    "no_validation": True,
+    "no_cpsat": True,
+    "methods": ["ig", "apso-tuned"],
+}
 TUNED = {"stall": 0, "seed_greedy": True, "iterations": 10**9}
 
 
@@ -143,7 +165,7 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
     rows: list[dict] = []
     budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
     all_cases = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
-    methods = ["ig"] + list(HEURISTICS) + [f"{h}-tuned" for h in HEURISTICS]
+    methods = args.methods
     seeds = spawn_seeds(2026, args.runs)
     t_start = time.perf_counter()
     for ci, case in enumerate(all_cases):
@@ -157,7 +179,7 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
                     rows.append(row_of(case, method, budget, k, res))
                     if method == "ig":
                         ig_runs.append(res)
-            if budget[0] == "seconds" and not args.no_cpsat:
+            if budget[0] == "seconds" and not args.no_cpsat and ig_runs:
                 for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
                     res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
                     rows.append(row_of(case, method, budget, 0, res))
@@ -204,7 +226,44 @@ def _num(x: Any) -> float | None:
     return None if x in ("", None) else float(x)
 
 
-def analyse(rows: list[dict], out: Path, command: str, wall_min: float, load: str) -> str:
+def ratio_lines(rows: list[dict]) -> list[str]:
+    """ig's mean objective over greedy's, per instance and budget (< 1: ig is better)."""
+    greedy = {r["instance"]: _num(r["objective"]) for r in rows if r["method"] == "greedy"}
+    lines = [
+        "| instance | budget | greedy | ig mean | ig / greedy |",
+        "|---|---|---|---|---|",
+    ]
+    keys = sorted(
+        {
+            (r["instance"], r["budget_kind"], float(r["budget"]))
+            for r in rows
+            if r["method"] == "ig"
+        },
+        key=lambda k: (_instance_key(k[0]), k[1], k[2]),
+    )
+    for inst, kind, value in keys:
+        vals = [
+            float(r["objective"])
+            for r in rows
+            if r["method"] == "ig"
+            and r["instance"] == inst
+            and r["budget_kind"] == kind
+            and float(r["budget"]) == value
+            and _num(r["objective"]) is not None
+        ]
+        g = greedy.get(inst)
+        label = f"{value:g} s" if kind == "seconds" else f"{value:.0e} decodes"
+        if not vals or not g:
+            lines.append(f"| {inst} | {label} | {g} | - | - |")
+            continue
+        mean = float(np.mean(vals))
+        lines.append(f"| {inst} | {label} | {g:.0f} | {mean:.0f} | {mean / g:.4f} |")
+    return lines
+
+
+def analyse(
+    rows: list[dict], out: Path, command: str, wall_min: float, load: str, warm: str = ""
+) -> str:
     from scipy.stats import wilcoxon
 
     inst = sorted({r["instance"] for r in rows}, key=_instance_key)
@@ -232,7 +291,7 @@ def analyse(rows: list[dict], out: Path, command: str, wall_min: float, load: st
         f"Wall time {wall_min:.1f} min; load average at the start / end: {load}. "
         f"{platform.processor() or platform.machine()}, Python {platform.python_version()}. "
         "Time budgets are wall-clock on a shared 2-core machine: under load each run got less "
-        "than one core, alike for every method.",
+        "than one core, alike for every method." + (f" {warm}" if warm else ""),
         "",
         "Reference = best known objective over every run of this benchmark; bound = largest "
         "CP-SAT bound of its runs. ORE/ARE/WRE in % (SPEC section 7); 'vs greedy' = mean "
@@ -259,6 +318,7 @@ def analyse(rows: list[dict], out: Path, command: str, wall_min: float, load: st
         lines += _error_table(sel, methods, inst, best_known, greedy)
         lines += ["", f"Wilcoxon signed-rank, ig against each method over instances ({label}):", ""]
         lines += _wilcoxon_table(sel, methods, inst, wilcoxon)
+    lines += ["", "## ig against greedy dispatch", ""] + ratio_lines(rows)
     lines += ["", "## Must-show checks (issue 14)", ""] + _checks(rows, inst, greedy)
     _anytime_plot(rows, best_known, out / "anytime.png")
     lines += ["", "![anytime curves](anytime.png)", ""]
@@ -495,7 +555,14 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
     p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
     p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
+    p.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)
+    p.add_argument("--quick", action="store_true", help="a one-minute slice (module docstring)")
     args = p.parse_args(argv)
+    if args.quick:
+        for key, value in QUICK.items():
+            setattr(args, key, value)
+        if args.out == p.get_default("out"):
+            args.out = Path(tempfile.gettempdir()) / "easdst-equal-time-quick"
     args.out.mkdir(parents=True, exist_ok=True)
     command = "NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py " + " ".join(
         argv if argv is not None else sys.argv[1:]
@@ -528,13 +595,22 @@ def main(argv: list[str] | None = None) -> None:
         print((args.out / "summary.md").read_text())
         return
     else:
+        took = warm_up()
+        warm = "Numba warm-up before timing (not in any run): " + ", ".join(
+            f"{k} {v:.1f} s" for k, v in took.items()
+        )
+        print(warm, flush=True)
         rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
         if args.free_check:
             _write_csv(args.out / "free-sequences.csv", free_check(args))
     wall = (time.perf_counter() - t0) / 60
     load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
     (args.out / "command.txt").write_text(command + "\n")
-    (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load))
+    (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load, warm))
+    if args.quick:
+        print("\n".join(ratio_lines(rows)))
+        print(f"{wall:.1f} min, load {load}; output in {args.out}")
+        return
     print((args.out / "summary.md").read_text())
 
 
