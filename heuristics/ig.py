@@ -6,7 +6,8 @@ Registry name ``ig``. The method of Ruiz & Stutzle (EJOR 2007, 2008) and Fanjul-
 task plus, under ``sequence=free``, a decode order (a robot's sequence is its tasks in that
 order); under ``sequence=fixed`` the order is the global task order and only robots change.
 
-One iteration (all of it compiled; the Python face only checks the budget between chunks):
+One iteration (compiled, except the DP-scored moves below; the Python face checks the budget
+between chunks, and the DP-scored moves between moves):
 
 1. **Ruin** ``d ~ U{ruin_min .. ruin_max}`` tasks (2-6), with one operator drawn uniformly:
    *random* tasks; tasks of the *critical robot* (the one that ends last; the rest at random
