@@ -147,7 +147,7 @@ def test_ig_with_dp_charging_reaches_the_proven_fixed_sequence_optimum_in_95_per
     """Measured 106 of 108 runs (98.1 %; 104 without the DP-scored swaps); 102 of 108 before the DP-scored ruin and recreate
     (``heuristics.ig.Search._dp_propose``): the proven optimum of two short-battery instances
     lies in ig's space (its assignment scored by the DP gives it) but the decoder-guided
-    proposals never reached it."""
+    proposals never reached it. With seeds 3-5 instead of 0-2: 105 of 108."""
     hits = runs = 0
     for ci, optimum in small_cases:
         for seed in range(3):
