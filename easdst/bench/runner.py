@@ -18,6 +18,10 @@ Executors (:mod:`.executor`): in-process for ``--workers 1``; otherwise a Dask
 ``--scheduler ADDRESS``. Seeds come from the run keys (:func:`.config.run_seed`), so the numbers
 do not depend on the executor or the number of workers, unless a wall-clock time limit binds.
 Every solver call goes through :func:`easdst.solvers.solve`, which verifies the schedule.
+Before its first reference or run, each worker process compiles the heuristics' Numba kernels
+(:func:`heuristics.warmup.warm_up`, once, outside every run's clock), so a wall-clock budget
+is search time, not compilation. A stored per-iteration history longer than
+``HISTORY_POINTS`` is thinned (:func:`thin_history`).
 """
 
 from __future__ import annotations
@@ -113,6 +117,20 @@ def _single_threaded() -> None:
             pass
 
 
+_WARM: dict[str, float] = {}
+
+
+def _warm_up_once() -> None:
+    """Compile the heuristics' Numba kernels once per worker process, before any clock starts
+    (:mod:`heuristics.warmup`: otherwise the first timed run of a worker pays the compilation
+    inside its budget). Its duration is kept in ``_WARM`` (seconds per heuristic)."""
+    if _WARM:
+        return
+    from heuristics.warmup import warm_up
+
+    _WARM.update(warm_up() or {"none": 0.0})
+
+
 def reference_task(
     compiled: CompiledInstance, instance: str, variant: Variant, policy: Any
 ) -> tuple[ReferenceRow, list[SourceRow]]:
@@ -122,6 +140,7 @@ def reference_task(
     from easdst.solvers import ScheduleBug
 
     _single_threaded()
+    _warm_up_once()
     try:
         return compute_reference(compiled, instance, variant, policy)
     except (ScheduleBug, BelowOptimumBug):
@@ -145,6 +164,7 @@ def run_task(compiled: CompiledInstance, spec: RunSpec, config_hash: str) -> Run
     from easdst.solvers import ScheduleBug, solve
 
     _single_threaded()
+    _warm_up_once()
     alg = spec.algorithm
     try:
         result = solve(
