@@ -22,6 +22,17 @@ grid, one charger of capacity 2 at (0.5, 8.0), 20 Wh batteries, a full charge in
 ``paper-b`` (Scenario B)
     M = 100, N = ``robots`` (the paper sweeps 6..20; default 6); initial charges cycle through
     Scenario A's six values (the paper gives none for N > 6); ten orders; deadlines by the rule.
+``paper-c`` (Scenario C, charging binds; issue 15)
+    The paper warehouse, N = ``robots`` (default 4, at least 2), M = ``tasks`` (default 10),
+    ``orders`` (default ``round(M / 10)``, at least 1; consecutive tasks as in paper-a), robots at
+    the first parking slots. Defaults (:data:`PAPER_C_KNOBS`): 1 Wh batteries, initial charges
+    uniform in [0.1, 0.3] of it, a full charge in 150 s, ``chargers`` = 1 for N <= 4 and 2
+    above (:func:`paper_c_chargers`) of capacity 2, deadlines by the charging-aware rule below
+    with slack 2.0. Every knob of ``random`` except the sizes may be overridden, but the preset
+    refuses ``chargers x capacity >= N`` (its chargers serve fewer robots than the fleet) and
+    N < 2. A task takes 0.14 Wh on average and the reserve (Eq 16) another 0.14 Wh, so no robot
+    starts with enough for two tasks. Chosen by measurement (``benchmarks/scenario_c.py``,
+    ``results/scenario-c/knobs.md``): see PAPER_C_DECISION below.
 ``random``
     Every knob free: ``robots`` (3), ``tasks`` (8), ``orders`` (2), ``chargers`` (1) with
     ``capacity`` (2), ``deadline_slack`` (2.0), ``payload_min``/``payload_max`` (0.5/1.5 kg),
@@ -44,6 +55,18 @@ schedule for paper-a (M = 40, 80) or paper-b (N = 6, 20) at seed 0, with 2.0 bot
 (their makespans then sit at 0.6-0.9 of the last deadline, so the earlier deadlines bind). A
 slack near 1 makes instances infeasible; ``instances/small/tight-*`` uses the smallest slack
 (1.4) at which CP-SAT proves it feasible.
+
+Charging-aware deadline rule (paper-c)
+--------------------------------------
+With 1 Wh batteries the rule above ignores the charging that dominates the schedule. paper-c's
+deadline of order m is ``ceil(slack * B(m))`` seconds (times ``deadline_scale``), where
+``B(m)`` (:func:`charging_deadline_base`) adds to the work the charging time the fleet cannot
+avoid: the larger of its energy deficit at the charger's rate and a full charge for every robot
+that cannot do its cheapest task and keep its reserve; the charging is spread over the robots
+and over the chargers' slots. Slack 1.5 gave deadlines that ig and lbbd could not meet at
+N = 6, M = 16 (seed 0); 2.0 is feasible for greedy at every size measured.
+
+PAPER_C_DECISION
 """
 
 from __future__ import annotations
@@ -60,7 +83,7 @@ from easdst.harvest import paper_bulbs
 from easdst.schema import Bulb, Charger, Instance, Lighting, MapSpec, Order, Point, Robot, Task
 from easdst.warehouse import START_Y, drop_points, paper_map, shelf_pick_points
 
-PRESETS = ("paper-validation", "paper-a", "paper-b", "random")
+PRESETS = ("paper-validation", "paper-a", "paper-b", "paper-c", "random")
 
 VALIDATION_ORDERS = ((0, 12), (13, 20), (21, 35), (36, 49))
 VALIDATION_CHARGES = (0.25, 0.26, 0.11, 0.18)
@@ -68,6 +91,16 @@ VALIDATION_DEADLINES_S = (550.0, 850.0, 1200.0, 1700.0)
 SCENARIO_A_CHARGES = (0.429, 0.276, 0.167, 0.481, 0.573, 0.169)
 CHARGER_SLOTS = ((0.5, 8.0), (19.5, 8.0), (10.0, 8.0), (0.5, 13.5), (19.5, 13.5), (19.5, 2.0))
 TASKS_PER_ORDER = 10
+#: Scenario C's defaults (module docstring, "paper-c"): every other knob as in :data:`_KNOBS`.
+#: ``chargers`` defaults to :func:`paper_c_chargers` of the fleet size.
+PAPER_C_KNOBS: dict[str, Any] = {
+    "capacity": 2,
+    "battery_wh": 1.0,
+    "full_charge_s": 150.0,
+    "charge_min": 0.1,
+    "charge_max": 0.3,
+    "deadline_slack": 2.0,
+}
 
 _KNOBS = {
     "chargers": 1,
@@ -157,7 +190,8 @@ def check_request(
             raise GeneratorError(
                 f"{key} = {value} is outside {bracket}{low:g}, {high:g}]", field=key
             )
-    full = {**_KNOBS, **{k: v for k, v in knobs.items() if v is not None}}
+    defaults = {**_KNOBS, **PAPER_C_KNOBS} if preset == "paper-c" else _KNOBS
+    full = {**defaults, **{k: v for k, v in knobs.items() if v is not None}}
     if full["payload_min"] > full["payload_max"]:
         raise GeneratorError("need payload_min <= payload_max", field="payload_min")
     if full["charge_min"] > full["charge_max"]:
@@ -379,6 +413,96 @@ def _random(
     return _by_rule(inst, knobs)
 
 
+def paper_c_chargers(robots: int) -> int:
+    """Scenario C's default number of chargers: one for N <= 4, two above."""
+    return 1 if robots <= 4 else 2
+
+
+def charging_deadline_base(inst: Instance) -> list[float]:
+    """Per order prefix, the completion estimate (s) that Scenario C's deadlines scale.
+
+    ``B(m) = max((W(m) + C(m)) / N, C(m) / sum capacity, single(m))``: ``W(m)`` and
+    ``single(m)`` are the work and the longest single task of the deadline rule (tasks of orders
+    <= m, each with its cheapest approach); ``C(m)`` is the charging time, the larger of (a) the
+    fleet's energy deficit (those tasks and approaches, net of harvest, less the fleet's initial
+    energy) at the fastest charger's rate, and (b) a full charge from e0 for every robot that
+    cannot do even its cheapest task of orders <= m from its start and still hold the reserve
+    (Eq 16). Robot time is spent working or charging; at most ``sum capacity`` robots charge at
+    once. (a) is a valid lower bound; (b) assumes every robot works (true of every best known
+    schedule in ``results/scenario-c``), so ``B`` is an estimate, not a bound.
+    """
+    from easdst.compile import _compile  # uncached: the deadlines are placeholders
+
+    c = _compile(inst, None)
+    approach_from = np.concatenate([c.start_node, c.drop_node])
+    legs = np.ix_(approach_from, c.pick_node)
+    approach_t = c.leg_time[legs].min(axis=0)
+    approach_e = (c.leg_energy[legs] - c.leg_harvest[legs]).min(axis=0)
+    starts = np.ix_(c.start_node, c.pick_node)
+    first = c.leg_time[starts].min(axis=0)
+    # per robot and task: the energy to drive there from the start, do it and keep the reserve
+    first_need = c.leg_energy[starts] - c.leg_harvest[starts] + c.task_energy - c.task_harvest
+    first_need = first_need + c.reserve
+    work = (c.task_time + approach_t).astype(float)
+    need = np.maximum(0, c.task_energy - c.task_harvest + approach_e).astype(float)
+    single = (c.task_time + first).astype(float)
+    rate, slots = float(c.charge_rate.max()), float(c.capacity.sum())
+    out = []
+    for m in range(c.n_orders):
+        mask = c.order_of <= m
+        deficit = max(0.0, float(need[mask].sum()) - float(c.e0.sum())) / rate
+        forced = c.e0 < first_need[:, mask].min(axis=1)
+        full = float((c.e_max - c.e0)[forced].sum()) / rate
+        charging = max(deficit, full)
+        base = max(
+            (float(work[mask].sum()) + charging) / c.n_robots,
+            charging / slots,
+            float(single[mask].max()),
+        )
+        out.append(base / K.DS_PER_S)
+    return out
+
+
+def _paper_c(
+    robots: int | None, tasks: int | None, orders: int | None, seed: int, knobs: dict[str, Any]
+) -> Instance:
+    n = 4 if robots is None else robots
+    m = 10 if tasks is None else tasks
+    k = max(1, round(m / TASKS_PER_ORDER)) if orders is None else orders
+    if n < 2:
+        raise GeneratorError(
+            "paper-c needs at least 2 robots (its chargers serve fewer than the fleet)",
+            field="robots",
+        )
+    if k > m:
+        raise GeneratorError(f"{k} orders cannot all get a task out of {m}", field="orders")
+    if int(knobs["chargers"]) * int(knobs["capacity"]) >= n:
+        raise GeneratorError(
+            f"paper-c's chargers serve fewer robots than the fleet: chargers x capacity = "
+            f"{int(knobs['chargers']) * int(knobs['capacity'])} >= {n} robots",
+            field="capacity",
+            fix="use a smaller --capacity or --chargers, or --preset random",
+        )
+    rng = np.random.default_rng(seed)
+    lo, hi = float(knobs["charge_min"]), float(knobs["charge_max"])
+    charges = [round(float(q), 3) for q in rng.uniform(lo, hi, size=n)]
+    inst = _assemble(
+        knobs["name"] or f"paper-c-n{n}-m{m}-s{seed}",
+        f"Scenario C (charging binds): N = {n}, M = {m}, {k} orders; {knobs['battery_wh']} Wh "
+        f"batteries at {lo:g}-{hi:g} of charge, {knobs['chargers']} charger(s) of capacity "
+        f"{knobs['capacity']}; deadlines by the charging-aware rule times slack "
+        f"{knobs['deadline_slack']}.",
+        seed,
+        charges,
+        _split_orders(m, k),
+        knobs,
+        rng,
+    )
+    slack = float(knobs["deadline_slack"])
+    deadlines = [float(math.ceil(slack * lb)) for lb in charging_deadline_base(inst)]
+    return _with_deadlines(inst, deadlines, float(knobs["deadline_scale"]))
+
+
 def generate(
     preset: str,
     *,
@@ -400,6 +524,11 @@ def generate(
     if preset == "paper-b":
         _refuse(preset, tasks=tasks, orders=orders)
         return _paper_b(robots, seed, full)
+    if preset == "paper-c":
+        given = {k: v for k, v in knobs.items() if v is not None}
+        n_c = paper_c_chargers(4 if robots is None else robots)
+        full = {**_KNOBS, **PAPER_C_KNOBS, "chargers": n_c, **given}
+        return _paper_c(robots, tasks, orders, seed, full)
     if preset == "random":
         return _random(robots, tasks, orders, seed, full)
     raise GeneratorError(

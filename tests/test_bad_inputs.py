@@ -552,6 +552,13 @@ case(
 )
 case("generate-paper-b-tasks", _gen("--tasks", "10", preset="paper-b"), "--tasks")
 case("generate-paper-a-too-many", _gen("--tasks", "100000", preset="paper-a"), "--tasks")
+case("generate-paper-c-one-robot", _gen("--robots", "1", preset="paper-c"), "--robots")
+case(
+    "generate-paper-c-capacity-of-the-fleet",
+    _gen("--robots", "4", "--capacity", "4", preset="paper-c"),
+    "--capacity",
+)
+case("generate-paper-c-charge-range", _gen("--charge-min", "0.5", preset="paper-c"), "--charge-min")
 
 # ----------------------------------------------------------------------------- navigation / swarm
 _NAV_RUN = [

@@ -14,13 +14,15 @@ from easdst.generate import PRESETS
 def generate_cmd(
     preset: str = typer.Option(..., "--preset", help=f"one of: {', '.join(PRESETS)}"),
     output: Path = typer.Option(..., "-o", "--output", help="instance file to write"),
-    robots: int | None = typer.Option(None, "--robots", help="robots N (paper-b, random)"),
-    tasks: int | None = typer.Option(None, "--tasks", help="tasks M (paper-a, random)"),
-    orders: int | None = typer.Option(None, "--orders", help="orders (random)"),
+    robots: int | None = typer.Option(None, "--robots", help="robots N (paper-b, paper-c, random)"),
+    tasks: int | None = typer.Option(None, "--tasks", help="tasks M (paper-a, paper-c, random)"),
+    orders: int | None = typer.Option(None, "--orders", help="orders (paper-c, random)"),
     seed: int = typer.Option(
         0, "--seed", help="random seed (same seed, same file)", min=0, max=SEED_MAX
     ),
-    chargers: int | None = typer.Option(None, "--chargers", help="number of chargers (random)"),
+    chargers: int | None = typer.Option(
+        None, "--chargers", help="number of chargers (paper-c, random)"
+    ),
     capacity: int | None = typer.Option(None, "--capacity", help="robots per charger"),
     deadline_slack: float | None = typer.Option(
         None, "--deadline-slack", help="slack on the deadline bound"

@@ -171,3 +171,63 @@ def test_small_instances_are_small_and_two_force_charging():
         if (c.e0 < first_task_need(c)).all():
             forced += 1
     assert forced >= len(MUST_CHARGE) >= 2
+
+
+# ----------------------------------------------------------------------------- paper-c (issue 15)
+def test_paper_c_is_deterministic_per_seed_and_differs_across_seeds():
+    one = dump_instance(generate("paper-c", robots=4, tasks=16, seed=3))
+    assert one == dump_instance(generate("paper-c", robots=4, tasks=16, seed=3))
+    assert one != dump_instance(generate("paper-c", robots=4, tasks=16, seed=4))
+
+
+def test_paper_c_has_small_batteries_and_fewer_charger_slots_than_robots():
+    for n in (4, 6):
+        inst = generate("paper-c", robots=n, tasks=12, seed=0)
+        c = compile_instance(inst)
+        assert c.n_robots == n and c.n_tasks == 12
+        assert int(c.capacity.sum()) < n
+        # no robot can do two average tasks and keep its reserve without charging
+        assert c.e0.max() < 2 * c.task_energy.mean() + c.reserve.mean()
+
+
+def test_paper_c_deadlines_scale_with_slack_and_count_charging():
+    from easdst.generate import charging_deadline_base
+
+    inst = generate("paper-c", robots=4, tasks=20, seed=1)
+    base = charging_deadline_base(inst)
+    assert [o.deadline_s for o in inst.orders] == [float(np.ceil(2.0 * b)) for b in base]
+    # the charging term is there: a battery as large as the paper's removes it
+    rich = generate(
+        "paper-c", robots=4, tasks=20, seed=1, battery_wh=20.0, charge_min=0.9, charge_max=0.9
+    )
+    assert charging_deadline_base(rich)[-1] < base[-1]
+
+
+def test_paper_c_small_instance_is_feasible_and_its_best_schedule_charges():
+    from easdst.result import Variant
+    from easdst.solvers import solve
+
+    c = compile_instance(generate("paper-c", robots=4, tasks=10, seed=0))
+    variant = Variant("fixed", "full", "aware")
+    greedy = solve(c, "greedy", variant)
+    assert greedy.feasible
+    best = solve(c, "ig", variant, params={"iterations": 100}, warm_start=greedy)
+    assert best.feasible and best.objective <= greedy.objective
+    charged = [any(e.kind == "charge" for e in rs.events) for rs in best.schedule.robots]
+    assert sum(charged) >= 1
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"robots": 1}, "robots"),
+        ({"robots": 4, "capacity": 4}, "capacity"),
+        ({"robots": 4, "chargers": 2, "capacity": 2}, "capacity"),
+        ({"tasks": 3, "orders": 4}, "orders"),
+        ({"charge_min": 0.5}, "charge_min"),
+    ],
+)
+def test_paper_c_refuses_knobs_that_break_its_promise(kwargs, field):
+    with pytest.raises(EasdstError) as exc:
+        generate("paper-c", **kwargs)
+    assert exc.value.field == field
