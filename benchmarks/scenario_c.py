@@ -145,6 +145,14 @@ def run_instance(
     return row
 
 
+def bound_by(row: dict[str, Any]) -> str:
+    """Which source gave the row's best bound: a solver run, else the ladder's rung."""
+    for run in row["runs"]:
+        if run["bound"] is not None and run["bound"] >= row["best_bound"]:
+            return str(run["solver"])
+    return f"ladder ({row['ladder']['rung']})"
+
+
 def _mean(xs: list[float]) -> float:
     return statistics.fmean(xs) if xs else float("nan")
 
@@ -158,7 +166,7 @@ def report(data: dict[str, Any]) -> str:
         "",
         f"Command: `{data['command']}`  ",
         f"Knobs: `{json.dumps(data['knobs'], sort_keys=True)}` (on top of the preset's defaults)  ",
-        f"Wall time: {data.get('wall_s', '?')} s; load average (1 min) "
+        f"Wall time: {data.get('wall_s', '?')} s (summed over processes); load average (1 min) "
         f"{min(r['load'] for r in rows)}-{max(r['load'] for r in rows)} during the run.",
         "",
         "Variant fixed/full/EA. Per size, over the generator seeds: robots that charge at least "
@@ -216,9 +224,9 @@ def report(data: dict[str, Any]) -> str:
         "",
         "## Per instance",
         "",
-        "| N | M | seed | best (ds) | by | best bound | status | gap % | proof s | charges | "
+        "| N | M | seed | best (ds) | by | best bound | by | status | gap % | proof s | charges | "
         "utilisation | runs (solver status obj/bound s) | load |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in sorted(rows, key=lambda r: (r["robots"], r["tasks"], r["seed"])):
         runs = "; ".join(
@@ -230,11 +238,25 @@ def report(data: dict[str, Any]) -> str:
         util = f"{r['utilisation']:.2f}" if found else "-"
         lines.append(
             f"| {r['robots']} | {r['tasks']} | {r['seed']} | {r.get('best') or '-'} | "
-            f"{r.get('best_by', '-')} | {r['best_bound']} | {r['status']} | "
+            f"{r.get('best_by', '-')} | {r['best_bound']} | {bound_by(r)} | {r['status']} | "
             f"{r.get('gap', '-')} | {r.get('proof_s') or '-'} | {charges} | {util} | "
             f"{runs} | {r['load']} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def merge(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """One data set from runs split by process (same knobs): rows, commands, summed wall time."""
+    knobs = {json.dumps(part["knobs"], sort_keys=True) for part in parts}
+    if len(knobs) > 1:
+        raise ValueError(f"cannot merge runs with different knobs: {sorted(knobs)}")
+    return {
+        "rows": [row for part in parts for row in part["rows"]],
+        "command": "`; `".join(part["command"] for part in parts),
+        "knobs": parts[0]["knobs"],
+        "proof_max_tasks": parts[0]["proof_max_tasks"],
+        "wall_s": round(sum(part["wall_s"] for part in parts), 1),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -252,10 +274,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--resume", action="store_true")
     p.add_argument("-o", "--output", type=Path)
     p.add_argument("--report", type=Path, help="write the Markdown here")
-    p.add_argument("--only-report", action="store_true", help="report the JSON, run nothing")
+    p.add_argument("--merge", type=Path, nargs="+", help="run nothing: report these JSON files")
     args = p.parse_args(argv)
-    if args.only_report:
-        data = json.loads(args.output.read_text())
+    if args.merge:
+        data = merge([json.loads(path.read_text()) for path in args.merge])
+        if args.output:
+            write_atomic(args.output, json.dumps(data, indent=1) + "\n")
     else:
         old = json.loads(args.output.read_text()) if args.resume and args.output else None
         data = old or {"rows": [], "wall_s": 0.0}

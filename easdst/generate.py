@@ -32,7 +32,7 @@ grid, one charger of capacity 2 at (0.5, 8.0), 20 Wh batteries, a full charge in
     refuses ``chargers x capacity >= N`` (its chargers serve fewer robots than the fleet) and
     N < 2. A task takes 0.14 Wh on average and the reserve (Eq 16) another 0.14 Wh, so no robot
     starts with enough for two tasks. Chosen by measurement (``benchmarks/scenario_c.py``,
-    ``results/scenario-c/knobs.md``): see PAPER_C_DECISION below.
+    ``results/scenario-c/knobs.md``): see "Scenario C's knobs" below.
 ``random``
     Every knob free: ``robots`` (3), ``tasks`` (8), ``orders`` (2), ``chargers`` (1) with
     ``capacity`` (2), ``deadline_slack`` (2.0), ``payload_min``/``payload_max`` (0.5/1.5 kg),
@@ -66,7 +66,25 @@ that cannot do its cheapest task and keep its reserve; the charging is spread ov
 and over the chargers' slots. Slack 1.5 gave deadlines that ig and lbbd could not meet at
 N = 6, M = 16 (seed 0); 2.0 is feasible for greedy at every size measured.
 
-PAPER_C_DECISION
+Scenario C's knobs (measured 2026-12-17, ``results/scenario-c/``)
+-----------------------------------------------------------------
+With the defaults above, every robot charges at least once in every best known schedule: 350
+of 350 robots over N = 4, 6 x M = 10..40 x seeds 0-4 (1 to 4 charges each, 1.41 on average,
+3.05 per robot at N = 4, M = 40; charger utilisation 0.34-0.51), so the 80 % target holds
+with margin. The proofs do not: ig 3 s, then lbbd and CP-SAT (hinted) 40 s each, at load 4-11,
+prove 2 of the 40 instances with M <= 16 (N = 4, M = 10); certified gaps are up to 14 % (N = 4)
+and 24 % (N = 6). Tried first, N = 4, seed 0, one lbbd or CP-SAT run of 40-60 s each, with
+an earlier rule that counted only the energy deficit: capacity 1 (300 s full charge) needs
+slack 3 to be feasible and leaves lbbd at 36 % at M = 10; capacity 2 with a 300 s full
+charge (slack 3) proves M = 10 (35 s) but leaves lbbd at 15 % and CP-SAT at 27 % at M = 16,
+and makes N = 6 infeasible at slack 2.5; a 150 s full charge brings lbbd to 5.4 % at
+M = 16. With the rule above: slack 1.5 leaves N = 6, M = 16 without a schedule; 2 Wh
+batteries at 5-15 % charge leave lbbd at 10.6 % at N = 4, M = 16. Capacity N - 1 (one
+charger of capacity 3 for N = 4, of 5 for N = 6) proves all four M = 10 instances measured
+(36-57 s) but not M = 16 (gaps 1.0-3.4 % after 40 s; 1.7 % after 120 s each, lbbd's bound
+6843 as after 40 s). Decision: keep capacity 2, where the chargers bind (the point of the
+scenario); pass ``chargers=1, capacity=N-1`` when proven references matter more than
+charger contention.
 """
 
 from __future__ import annotations
@@ -204,6 +222,16 @@ def check_request(
             raise GeneratorError(
                 f"name {full['name']!r} must be non-empty, without path separators", field="name"
             )
+    if preset == "paper-c":
+        n_c = robots or 4
+        m_c = tasks or 10
+        check_paper_c(
+            n_c,
+            m_c,
+            orders or max(1, round(m_c / TASKS_PER_ORDER)),
+            int(knobs.get("chargers") or paper_c_chargers(n_c)),
+            int(full["capacity"]),
+        )
     from easdst.instance import check_size
 
     n_robots = robots or (len(VALIDATION_CHARGES) if preset == "paper-validation" else 20)
@@ -463,26 +491,34 @@ def charging_deadline_base(inst: Instance) -> list[float]:
     return out
 
 
+def check_paper_c(robots: int, tasks: int, orders: int, chargers: int, capacity: int) -> None:
+    """Refuse a paper-c request that breaks the preset's promise (fewer charger slots than
+    robots) or cannot be built (more orders than tasks)."""
+    if robots < 2:
+        raise GeneratorError(
+            "paper-c needs at least 2 robots (its chargers serve fewer than the fleet)",
+            field="robots",
+        )
+    if orders > tasks:
+        raise GeneratorError(
+            f"{orders} orders cannot all get a task out of {tasks}", field="orders"
+        )
+    if chargers * capacity >= robots:
+        raise GeneratorError(
+            f"paper-c's chargers serve fewer robots than the fleet: chargers x capacity = "
+            f"{chargers * capacity} >= {robots} robots",
+            field="capacity",
+            fix="use a smaller --capacity or --chargers, or --preset random",
+        )
+
+
 def _paper_c(
     robots: int | None, tasks: int | None, orders: int | None, seed: int, knobs: dict[str, Any]
 ) -> Instance:
     n = 4 if robots is None else robots
     m = 10 if tasks is None else tasks
     k = max(1, round(m / TASKS_PER_ORDER)) if orders is None else orders
-    if n < 2:
-        raise GeneratorError(
-            "paper-c needs at least 2 robots (its chargers serve fewer than the fleet)",
-            field="robots",
-        )
-    if k > m:
-        raise GeneratorError(f"{k} orders cannot all get a task out of {m}", field="orders")
-    if int(knobs["chargers"]) * int(knobs["capacity"]) >= n:
-        raise GeneratorError(
-            f"paper-c's chargers serve fewer robots than the fleet: chargers x capacity = "
-            f"{int(knobs['chargers']) * int(knobs['capacity'])} >= {n} robots",
-            field="capacity",
-            fix="use a smaller --capacity or --chargers, or --preset random",
-        )
+    check_paper_c(n, m, k, int(knobs["chargers"]), int(knobs["capacity"]))
     rng = np.random.default_rng(seed)
     lo, hi = float(knobs["charge_min"]), float(knobs["charge_max"])
     charges = [round(float(q), 3) for q in rng.uniform(lo, hi, size=n)]

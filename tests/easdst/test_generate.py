@@ -231,3 +231,12 @@ def test_paper_c_refuses_knobs_that_break_its_promise(kwargs, field):
     with pytest.raises(EasdstError) as exc:
         generate("paper-c", **kwargs)
     assert exc.value.field == field
+
+
+def test_paper_c_refusals_come_before_generating_as_a_config_load_does():
+    from easdst.generate import check_request
+
+    with pytest.raises(EasdstError) as exc:
+        check_request("paper-c", robots=6, knobs={"capacity": 3})
+    assert exc.value.field == "capacity"
+    check_request("paper-c", robots=6, tasks=40, seed=0)  # the defaults are accepted
