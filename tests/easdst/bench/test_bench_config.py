@@ -98,11 +98,6 @@ def test_shipped_configs_load(path):
         (BENCH.parent / "instances/small").glob("*.json")
     ):
         pytest.skip("instances/small not shipped yet")
-    if path.name == "study-c.toml":
-        from easdst.generate import PRESETS
-
-        if "paper-c" not in PRESETS:
-            pytest.skip("preset paper-c not merged yet (branch paperc)")
     cfg = load_config(path)
     assert cfg.runs()
 
