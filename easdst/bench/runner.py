@@ -240,35 +240,48 @@ def result_row(spec: RunSpec, config_hash: str, result: Result) -> RunRow:
     return row
 
 
-HISTORY_POINTS = 256
+HISTORY_POINTS = 100
 """Most points of a stored per-iteration history (keeps stores compact: a 1 s fair-protocol
 run iterates thousands of times). A longer history is stored every ``stride``-th iteration
 (0, stride, 2 stride, ..., and the last), with ``stride`` in the row; ``iterations`` keeps the
 true count."""
 
 
-def thin_history(best: list[Any] | None, mean: list[Any] | None) -> dict[str, Any] | None:
-    """The stored history: ``best`` and ``mean`` per iteration, thinned to ``HISTORY_POINTS``."""
+def thin_history(
+    best: list[Any] | None, mean: list[Any] | None, stride: int = 1
+) -> dict[str, Any] | None:
+    """The stored history: ``best`` and ``mean`` per iteration, thinned to ``HISTORY_POINTS``.
+
+    ``stride`` is the stride the lists already have (a stored history thinned before).
+    """
     lists = {k: list(v) for k, v in (("best", best), ("mean", mean)) if v}
     if not lists:
         return None
     n = max(len(v) for v in lists.values())
-    stride = -(-n // HISTORY_POINTS)
-    if stride <= 1:
-        return lists
+    step = -(-(n - 1) // HISTORY_POINTS)  # at most HISTORY_POINTS + 1 points: idempotent
+    if step <= 1:
+        return {**lists, "stride": stride} if stride > 1 else lists
     out: dict[str, Any] = {
-        k: v[::stride] + ([v[-1]] if (len(v) - 1) % stride else []) for k, v in lists.items()
+        k: v[::step] + ([v[-1]] if (len(v) - 1) % step else []) for k, v in lists.items()
     }
-    out["stride"] = stride
+    out["stride"] = stride * step
     return out
 
 
-def incumbent_trace(trace: list[tuple[float, float]] | None) -> list[list[float]] | None:
-    """``[[seconds, objective], ...]`` of a result's incumbent trace (finite values only)."""
+def incumbent_trace(trace: Any) -> list[list[float]] | None:
+    """``[[seconds, objective], ...]`` of a result's incumbent trace: finite values only, and
+    only where the value changes (plus the last point), so step curves and times to a target
+    are exactly those of the full trace."""
     if not trace:
         return None
-    out = [[float(t), float(v)] for t, v in trace if v is not None and math.isfinite(float(v))]
-    return out or None
+    finite = [(float(t), float(v)) for t, v in trace if v is not None and math.isfinite(float(v))]
+    if not finite:
+        return None
+    # lossless: the first point of each new incumbent value, and the last point (the end time)
+    out = [[t, v] for i, (t, v) in enumerate(finite) if i == 0 or v != finite[i - 1][1]]
+    if out[-1] != list(finite[-1]):
+        out.append(list(finite[-1]))
+    return out
 
 
 # ----------------------------------------------------------------------------- driver

@@ -33,3 +33,24 @@ def test_committed_tables_regenerate_byte_for_byte_from_the_committed_store(tmp_
 def test_there_are_committed_stores_to_check() -> None:
     assert {p.parent.name for p in STORES} >= {"paper-scenario-a", "paper-scenario-b"}
     assert all(isinstance(p, Path) for p in STORES)
+
+
+CLAIMS = sorted(
+    p for p in paths.ROOT.glob("results/*/claims.md") if (p.parent / "results.sqlite").is_file()
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("claims", CLAIMS, ids=lambda p: p.parent.name)
+def test_committed_claims_regenerate_byte_for_byte_from_the_committed_store(
+    tmp_path, monkeypatch, claims
+):
+    """`easdst report claims results/NAME/results.sqlite -o ...` (the command the file names)."""
+    from easdst.bench.claims import write_claims
+
+    rel = Path("results") / claims.parent.name / "results.sqlite"
+    (tmp_path / rel).parent.mkdir(parents=True)
+    shutil.copy(claims.parent / "results.sqlite", tmp_path / rel)
+    monkeypatch.chdir(tmp_path)
+    write_claims([rel], tmp_path / "claims.md")
+    assert (tmp_path / "claims.md").read_bytes() == claims.read_bytes()
