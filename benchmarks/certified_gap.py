@@ -13,6 +13,13 @@ objective, the solver's own bound, the best bound over the ladder and every solv
 instance, and two gaps: the solver's own (objective vs its bound) and the certified one
 (objective vs the best valid bound known).
 
+``--param SOLVER:KEY=VALUE`` passes a parameter to one solver, e.g. ``--param lbbd:warm_ig=5``
+(the registry's ``ig -> lbbd`` chain: ``ig`` for 5 s of the same 60 s, then ``lbbd`` from its
+schedule). ``ig``'s Numba kernels compile on the first call of a process (measured 45-110 s
+at load 4-8); with ``warm_ig`` the benchmark compiles them once on a tiny instance before the
+first timed solve, so no row pays for compilation (``lbbd``'s own kernels are warmed the same
+way by the first row's ladder).
+
 Every schedule passes :func:`easdst.verify.verify` (through :func:`easdst.solvers.solve`).
 Rows are appended to the JSON file as they finish; ``--resume`` skips (instance, solver) pairs
 already there, so a long run can be split. :func:`report` writes the Markdown table.
@@ -21,6 +28,7 @@ already there, so a long run can be split. :func:`report` writes the Markdown ta
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import time
@@ -70,10 +78,38 @@ def _save(path: Path | None, data: dict[str, Any]) -> None:
         write_atomic(path, json.dumps(data, indent=1) + "\n")
 
 
+def solver_params(pairs: list[str]) -> dict[str, dict[str, Any]]:
+    """``["lbbd:warm_ig=5"]`` -> ``{"lbbd": {"warm_ig": 5.0}}`` (numbers and booleans parsed)."""
+    out: dict[str, dict[str, Any]] = {}
+    for pair in pairs:
+        solver, _, kv = pair.partition(":")
+        key, _, text = kv.partition("=")
+        if not solver or not key or not text:
+            raise SystemExit(f"--param wants SOLVER:KEY=VALUE, got {pair!r}")
+        value: Any = text
+        if text.lower() in ("true", "false"):
+            value = text.lower() == "true"
+        else:
+            with contextlib.suppress(ValueError):
+                value = float(text)
+        out.setdefault(solver, {})[key] = value
+    return out
+
+
+def _warm_up_ig() -> None:
+    """Compile ``ig``'s Numba kernels once (not timed: see the module docstring)."""
+    from easdst.compiled import synthetic
+
+    solve(synthetic(seed=1, robots=2, tasks=4), "ig", VARIANT, time_limit=0.2, seed=0)
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     data = _load(args.output if args.resume else None)
     data["command"] = "python -m benchmarks.certified_gap " + " ".join(args.argv)
     done = {(r["instance"], r["solver"]) for r in data["rows"]}
+    params = solver_params(args.param)
+    if any("warm_ig" in p for p in params.values()):
+        _warm_up_ig()
     for part, name, compiled in instances(args):
         if name not in data["ladder"]:
             rungs = bound_ladder(compiled, VARIANT, lp_seconds=120)
@@ -88,7 +124,15 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             if (name, solver) in done:
                 continue
             t0 = time.perf_counter()
-            res = solve(compiled, solver, VARIANT, time_limit=args.time_limit, seed=0, workers=1)
+            res = solve(
+                compiled,
+                solver,
+                VARIANT,
+                time_limit=args.time_limit,
+                seed=0,
+                workers=1,
+                params=params.get(solver),
+            )
             wall = time.perf_counter() - t0
             row = {
                 "part": part,
@@ -102,6 +146,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 "wall_s": round(wall, 1),
                 "load": round(os.getloadavg()[0], 1),
             }
+            if params.get(solver):
+                row["params"] = params[solver]
+            if (res.stats or {}).get("warm_ig"):
+                row["warm_ig"] = res.stats["warm_ig"]
             data["rows"].append(row)
             _save(args.output, data)
             print(
@@ -175,6 +223,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots-b", type=int, nargs="+", default=[6, 10, 16, 20])
     p.add_argument("--frontier-tasks", type=int, nargs="+", default=[10, 12, 14, 16])
     p.add_argument("--time-limit", type=float, default=60.0)
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="SOLVER:KEY=VALUE",
+        help="a solver parameter, e.g. lbbd:warm_ig=5 (repeatable)",
+    )
     p.add_argument("--resume", action="store_true")
     p.add_argument("-o", "--output", type=Path)
     p.add_argument("--report", type=Path, help="write the Markdown table here")
@@ -182,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     args.argv = argv
     if args.merge:
-        data = {"rows": [], "ladder": {}}
+        data: dict[str, Any] = {"rows": [], "ladder": {}}
         for path in args.merge:
             part = json.loads(path.read_text())
             data["rows"] += part["rows"]

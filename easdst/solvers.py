@@ -132,13 +132,30 @@ def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
         )
 
 
+def _lbbd_params(params: dict[str, Any]) -> None:
+    """``lbbd``: ``partition`` (boolean) and the registry's own ``warm_ig`` (seconds >= 0)."""
+    import math
+
+    rest = dict(params)
+    if "warm_ig" in rest:
+        value = rest.pop("warm_ig")
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not ok or not math.isfinite(value) or value < 0:
+            raise SolverError(
+                f"warm_ig must be a number of seconds >= 0, got {value!r}",
+                field="params.warm_ig",
+                fix="e.g. --param warm_ig=10",
+            )
+    _decoder_params("partition", safety=False)(rest, None)
+
+
 #: How each solver's ``params`` are checked before anything runs (issue 16): one place. A
 #: solver without an entry takes any params (it must then refuse unknown ones itself).
 PARAM_CHECKS: dict[str, Callable[[dict[str, Any], str | None], None]] = {
     "apso": _heuristic_params("heuristics.apso", "APSO_DEFAULTS"),
     "pso": _heuristic_params("heuristics.pso", "PSO_DEFAULTS"),
     "ga": _heuristic_params("heuristics.ga", "GA_DEFAULTS"),
-    "lbbd": _decoder_params("partition", safety=False),
+    "lbbd": lambda params, backend: _lbbd_params(params),
     "ig": lambda params, backend: importlib.import_module("heuristics.ig").parse_params(params),
     "greedy": _decoder_params(),
     "brute": _decoder_params("wait_repair"),
@@ -169,6 +186,41 @@ def check_solver(name: str, params: dict[str, Any] | None = None, n_tasks: int =
             field="params.population (--population)",
             fix="use a smaller population",
         )
+
+
+def _lbbd_after_ig(compiled: CompiledInstance, options: SolveOptions, t0: float) -> Result:
+    """``lbbd`` warm-started with ``ig``'s schedule (``--param warm_ig=SECONDS``, issue 13).
+
+    ``lbbd`` (middle layer) may not import ``heuristics/``; the registry (top) may, so the
+    chain lives here: ``ig`` runs ``warm_ig`` seconds from the same seed, its verified schedule
+    (or the caller's warm start, whichever is shorter) starts ``lbbd``, and ``lbbd`` gets what
+    is left of ``time_limit`` (wall time from the call, so the limit still holds for the
+    pair). ``stats["warm_ig"]`` records ig's objective and time.
+    """
+    import dataclasses
+
+    params = dict(options.params)
+    seconds = float(params.pop("warm_ig"))
+    limit = options.time_limit
+    if limit is not None:
+        seconds = min(seconds, 0.5 * limit)
+    warm = options.warm_start
+    ig_info: dict[str, Any] = {"seconds": seconds}
+    if seconds > 0 and compiled.n_tasks:
+        ig_opts = dataclasses.replace(options, time_limit=seconds, params={}, warm_start=warm)
+        got = get_solver("ig")(compiled, ig_opts)
+        check_result(got, compiled, "ig")
+        ig_info.update(objective=got.objective, runtime_s=round(time.perf_counter() - t0, 3))
+        if got.objective is not None and (
+            warm is None or warm.objective is None or got.objective < warm.objective
+        ):
+            warm = got
+    left = None if limit is None else max(0.1, limit - (time.perf_counter() - t0))
+    lbbd_opts = dataclasses.replace(options, time_limit=left, params=params, warm_start=warm)
+    result = get_solver("lbbd")(compiled, lbbd_opts)
+    result.stats = {**(result.stats or {}), "warm_ig": ig_info}
+    result.runtime_s = time.perf_counter() - t0
+    return result
 
 
 def split_name(name: str) -> tuple[str, str | None]:
@@ -217,7 +269,10 @@ def solve(
         log=log,
     )
     t0 = time.perf_counter()
-    result = fn(compiled, options)
+    if base == "lbbd" and "warm_ig" in options.params:
+        result = _lbbd_after_ig(compiled, options, t0)
+    else:
+        result = fn(compiled, options)
     if not result.runtime_s:
         result.runtime_s = time.perf_counter() - t0
     result.instance = result.instance or compiled.name

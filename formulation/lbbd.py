@@ -86,6 +86,13 @@ MASTER_UNTIL = 0.55
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
 #: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
 MASTER_MAX_TASKS = 24
+#: The column-generation bound only up to this many tasks (measured on Scenario A, 60 s at
+#: load 4-16: it raised the bound over the flow LP at every M = 15..40 and never at
+#: M = 45..80 or at M = 100, where one pricing round took 95 s; its time goes to the LNS).
+COLGEN_MAX_TASKS = 40
+#: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
+#: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
+LP_SOLVE_MAX_ARCS = 25_000
 
 
 # ============================================================================ evaluation
@@ -537,19 +544,40 @@ def _strengthen(dp: RobotDP, r: int, tasks: list[int], above: int) -> tuple[list
 def _start(
     compiled: CompiledInstance, variant: Variant, ev: Evaluator, options: SolveOptions
 ) -> Evaluated | None:
-    """The best of the warm start's assignment and the greedy one, evaluated by the DP."""
+    """The best of the warm start (its schedule as it is, and its assignment evaluated by the
+    DP) and the greedy assignment evaluated by the DP."""
     cands = []
+    best = _warm_schedule(compiled, variant, options.warm_start)
     if options.warm_start is not None and options.warm_start.schedule is not None:
         a = np.array(options.warm_start.schedule.assignment(compiled.n_tasks), dtype=np.int64)
         if (a >= 0).all():
             cands.append(a)
     cands.append(greedy_assignment(compiled, energy_aware=variant.aware))
-    best = None
     for a in cands:
         got = ev.evaluate(a)
         if got is not None and (best is None or got.makespan < best.makespan):
             best = got
     return best
+
+
+def _warm_schedule(
+    compiled: CompiledInstance, variant: Variant, warm: Result | None
+) -> Evaluated | None:
+    """The warm start's own schedule as an incumbent, when it reads back into robot plans
+    that rebuild a schedule passing :func:`verify` (measured: re-timing ``ig``'s assignment
+    by the DP lost 7626 -> 8350 at the N = 4, M = 12 frontier)."""
+    if warm is None or warm.schedule is None or warm.objective is None:
+        return None
+    assign = warm.schedule.assignment(compiled.n_tasks)
+    if min(assign, default=0) < 0:
+        return None
+    plans = _plans_of(compiled, warm.schedule)
+    if plans is None:
+        return None
+    got = Evaluated(max((p.end for p in plans), default=0), tuple(assign), plans)
+    if not verify(got.schedule(compiled), compiled, variant).ok:
+        return None
+    return got
 
 
 def _polish(
@@ -606,8 +634,15 @@ def _monolithic(
     warm = Result(
         "lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(compiled)
     )
+    t1 = time.perf_counter()
     res = cpsat.solve(compiled, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
-    stats["cpsat_phase"] = {"status": res.status, "objective": res.objective, "bound": res.bound}
+    stats["cpsat_phase"] = {
+        "status": res.status,
+        "objective": res.objective,
+        "bound": res.bound,
+        "limit_s": round(seconds, 2),
+        "wall_s": round(time.perf_counter() - t1, 2),
+    }
     if res.bound is not None:
         bound = max(bound, int(res.bound))
     if res.objective is not None and res.schedule is not None and res.objective < best.makespan:
@@ -663,9 +698,8 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     if best is not None:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     root = lower_bound(compiled, variant)
-    if (
-        arc_count(compiled, variant) > LP_MAX_ARCS
-    ):  # not in lower_bound: give it a share of the time
+    if LP_MAX_ARCS < arc_count(compiled, variant) <= LP_SOLVE_MAX_ARCS:
+        # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
         root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * limit))
@@ -689,6 +723,7 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         best is not None
         and best.makespan > bound
         and (variant.charging == "full" or not variant.aware)
+        and compiled.n_tasks <= COLGEN_MAX_TASKS
     ):
         bound = max(
             bound, _column_bound(compiled, variant, best, bound, COLGEN_SHARE * limit, stats)

@@ -59,3 +59,25 @@ def test_lbbd_respects_its_time_limit_as_wall_time() -> None:
 def test_lbbd_refuses_free_sequences_with_a_fix() -> None:
     with pytest.raises(SolverError, match="sequence=fixed"):
         solve(synthetic(seed=0), "lbbd", Variant("free", "full"), time_limit=1)
+
+
+def test_registry_chain_ig_then_lbbd_keeps_the_limit_and_never_loses_igs_schedule() -> None:
+    ci = synthetic(seed=3, robots=3, tasks=12, capacity=1, battery=0.2)
+    variant = Variant("fixed", "full")
+    solve(ci, "ig", variant, time_limit=0.2)  # Numba compiles on first use (then cached)
+    ig = solve(ci, "ig", variant, time_limit=0.5, seed=0)
+    t0 = time.perf_counter()
+    res = solve(ci, "lbbd", variant, time_limit=2.0, seed=0, params={"warm_ig": 0.5})
+    assert time.perf_counter() - t0 < 4.0
+    info = res.stats["warm_ig"]
+    assert info["seconds"] == 0.5 and info["objective"] is not None
+    assert res.objective is not None and ig.objective is not None
+    assert res.objective <= info["objective"]
+    assert res.bound is not None and res.bound <= res.objective
+    assert res.schedule is not None and verify(res.schedule, ci, variant).ok
+
+
+@pytest.mark.parametrize("bad", [-1, "soon", True])
+def test_registry_refuses_a_bad_warm_ig_with_the_field(bad: object) -> None:
+    with pytest.raises(SolverError, match="warm_ig"):
+        solve(synthetic(seed=0), "lbbd", Variant("fixed", "full"), params={"warm_ig": bad})
