@@ -133,7 +133,7 @@ def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
 
 
 def _lbbd_params(params: dict[str, Any]) -> None:
-    """``lbbd``: ``partition`` (boolean) and the registry's own ``warm_ig`` (seconds >= 0)."""
+    """``lbbd``: ``partition``, ``rush`` (booleans) and the registry's ``warm_ig`` (seconds)."""
     import math
 
     rest = dict(params)
@@ -146,7 +146,7 @@ def _lbbd_params(params: dict[str, Any]) -> None:
                 field="params.warm_ig",
                 fix="e.g. --param warm_ig=10",
             )
-    _decoder_params("partition", safety=False)(rest, None)
+    _decoder_params("partition", "rush", safety=False)(rest, None)
 
 
 #: How each solver's ``params`` are checked before anything runs (issue 16): one place. A

@@ -53,7 +53,7 @@ import numpy as np
 from numba import njit
 
 from easdst.compiled import CompiledInstance
-from easdst.decoder.charging_dp import RobotDP
+from easdst.decoder.charging_dp import _NO_LIMIT, MODE_PARTIAL, RobotDP, _dp
 from easdst.result import Variant
 
 #: Flow LP included in :func:`lower_bound` up to this many robot-arcs (N * arcs per robot):
@@ -227,12 +227,94 @@ def _min_max_partition(f: np.ndarray) -> int:
     return g[n_sub - 1]
 
 
+@njit(cache=True)
+def _subset_row(
+    m: int,
+    start: int,
+    e0: int,
+    emax: int,
+    leg_time: np.ndarray,
+    leg_net: np.ndarray,
+    pick: np.ndarray,
+    drop: np.ndarray,
+    ttime: np.ndarray,
+    tnet: np.ndarray,
+    reserve: np.ndarray,
+    due: np.ndarray,
+    ch_node: np.ndarray,
+    ch_rate: np.ndarray,
+    ch_cap: np.ndarray,
+    mode: int,
+) -> np.ndarray:
+    """The DP value of one robot on every subset of the M tasks (2^62: infeasible)."""
+    n_sub = 1 << m
+    row = np.full(n_sub, np.int64(2**62), dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int64)
+    ptr = np.zeros(len(ch_node) + 1, dtype=np.int64)
+    seq = np.empty(m, dtype=np.int64)
+    out = np.zeros((m, 4), dtype=np.int64)
+    for mask in range(n_sub):
+        k = 0
+        for j in range(m):
+            if mask >> j & 1:
+                seq[k] = j
+                k += 1
+        end = _dp(
+            seq[:k].copy(),
+            start,
+            e0,
+            emax,
+            leg_time,
+            leg_net,
+            pick,
+            drop,
+            ttime,
+            tnet,
+            reserve,
+            due,
+            np.zeros(k, dtype=np.int64),
+            ch_node,
+            ch_rate,
+            ch_cap,
+            empty,
+            empty,
+            ptr,
+            mode,
+            _NO_LIMIT,
+            out[:k],
+        )
+        if end >= 0:
+            row[mask] = end
+    return row
+
+
 def subset_values(compiled: CompiledInstance, variant: Variant) -> np.ndarray:
     """``f[r, mask]``: the per-robot DP bound of robot r on the task subset ``mask``."""
     m = compiled.n_tasks
     dp = RobotDP(compiled, variant)
     inf = np.int64(2**62)
     f = np.full((compiled.n_robots, 1 << m), inf, dtype=np.int64)
+    if dp.mode != MODE_PARTIAL:  # the exact DP, in one compiled loop per robot
+        for r in range(compiled.n_robots):
+            f[r] = _subset_row(
+                m,
+                int(compiled.start_node[r]),
+                int(compiled.e0[r]),
+                int(compiled.e_max[r]),
+                dp.leg_time,
+                dp.leg_net,
+                dp.pick,
+                dp.drop,
+                dp.ttime,
+                dp.tnet,
+                dp.reserve,
+                dp.due,
+                dp.ch_node,
+                dp.ch_rate,
+                dp.ch_cap,
+                dp.mode,
+            )
+        return f
     for r in range(compiled.n_robots):
         for mask in range(1 << m):
             tasks = [j for j in range(m) if mask >> j & 1]

@@ -86,10 +86,17 @@ MASTER_UNTIL = 0.55
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
 #: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
 MASTER_MAX_TASKS = 24
-#: The column-generation bound only up to this many tasks (measured on Scenario A, 60 s at
-#: load 4-16: it raised the bound over the flow LP at every M = 15..40 and never at
-#: M = 45..80 or at M = 100, where one pricing round took 95 s; its time goes to the LNS).
-COLGEN_MAX_TASKS = 40
+#: The column-generation bound only up to this many tasks (measured, 60 s at load 4-16: it
+#: raised the bound over the flow LP at Scenario A M = 15..40 and the validation case (M = 50,
+#: N = 4: 13831 -> 14524), never at Scenario A M = 45..80 or at M = 100, where one pricing round
+#: took 95 s; above it, its time goes to the LNS).
+COLGEN_MAX_TASKS = 50
+#: With the early-rush enumeration (:mod:`formulation.rush`): the LNS share before it.
+RUSH_LNS_SHARE = 0.1
+#: Search nodes per second of time left that the compiled enumeration may visit (a node
+#: budget: Numba cannot read the clock; measured 1.7e7/s on one thread at load 5, so the
+#: budget holds at a third of that speed).
+RUSH_NODES_PER_S = 5_000_000
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -708,8 +715,10 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     root = max(root, part or 0)
     stats["root_bound"] = root
     bound = root
+    rush = best is not None and _rush_applies(compiled, variant, options)
     if best is not None and best.makespan > bound:
-        best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng, bound)
+        share = RUSH_LNS_SHARE if rush else LNS_SHARE
+        best = lns(ev, best, min(deadline, time.perf_counter() + share * limit), rng, bound)
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
         best = _polish(
             compiled,
@@ -719,6 +728,13 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             min(POLISH_SHARE * limit, deadline - time.perf_counter()),
         )
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    if rush and best is not None and best.makespan > bound:
+        bound, best = _rush_phase(compiled, variant, best, bound, deadline, stats, t0)
+        if bound < best.makespan:
+            bound, best = _monolithic(
+                compiled, variant, best, bound, deadline - SAFETY_S, stats, t0
+            )
+        return _result(compiled, variant, best, bound, stats, t0)
     if (
         best is not None
         and best.makespan > bound
@@ -755,6 +771,76 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             )
     stats["cuts"] = master.cuts
     return _result(compiled, variant, best, bound, stats, t0)
+
+
+def _rush_applies(compiled: CompiledInstance, variant: Variant, options: SolveOptions) -> bool:
+    """The early-rush enumeration: small instances whose fleet must charge (full charging)."""
+    from formulation.bounds import forced_charge_time
+    from formulation.rush import RUSH_MAX_ROBOTS, RUSH_MAX_TASKS
+
+    return (
+        bool(options.params.get("rush", True))
+        and variant.aware
+        and variant.charging == "full"
+        and compiled.n_tasks <= RUSH_MAX_TASKS
+        and compiled.n_robots <= RUSH_MAX_ROBOTS
+        and forced_charge_time(compiled, variant) > 0
+    )
+
+
+def _rush_phase(
+    compiled: CompiledInstance,
+    variant: Variant,
+    best: Evaluated,
+    bound: int,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[int, Evaluated]:
+    """Every partition below the incumbent with its early-rush bound, then each one solved
+    exactly in bound order (:mod:`formulation.rush`).
+
+    The bound is valid at every step: an assignment below the incumbent is a candidate, and a
+    candidate is either refuted (its exact subproblem has nothing below the incumbent), or
+    left with the larger of its rush bound and its subproblem's bound; the least of those and
+    of the next unprocessed candidate's bound bounds the optimum.
+    """
+    from formulation.rush import CompiledRush
+
+    t1 = time.perf_counter()
+    en = CompiledRush(compiled, variant)
+    bound = max(bound, en.partition_bound())
+    left = max(0.0, deadline - SAFETY_S - time.perf_counter())
+    cands = en.search(best.makespan, max_nodes=int(RUSH_NODES_PER_S * left))
+    info: dict[str, Any] = {"enumerate_s": round(time.perf_counter() - t1, 2), **en.stats}
+    stats["rush"] = info
+    if cands is None:
+        return bound, best
+    info["candidates"] = len(cands)
+    open_low: list[int] = []  # bounds of candidates left undecided
+    k = 0
+    while k < len(cands):
+        cand = cands[k]
+        if cand.value >= best.makespan:
+            k = len(cands)
+            break
+        left = deadline - SAFETY_S - time.perf_counter()
+        if left <= 0.05:
+            break
+        status, _, sub_bound, sched = solve_fixed_assignment(
+            compiled, variant, cand.assign, cand.value, best.makespan, min(left, 5.0)
+        )
+        stats["subproblems"] += 1
+        if sched is not None and sched.makespan < best.makespan:
+            best = sched
+            stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+        if status == "unknown":
+            open_low.append(max(cand.value, sub_bound))
+        k += 1
+    low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
+    info["decided"], info["undecided"] = k - len(open_low), len(open_low)
+    info["bound"] = low
+    return max(bound, min(low, best.makespan)), best
 
 
 def _loop(

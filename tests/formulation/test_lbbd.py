@@ -24,13 +24,14 @@ def test_lbbd_proves_the_shipped_optimum(case: Case) -> None:
     assert res.status == "optimal" and res.objective == case.optimum == res.bound
 
 
-@pytest.mark.parametrize("partition", [True, False], ids=["root-partition", "master-only"])
+@pytest.mark.parametrize("partition", [True, False], ids=["partition-rush", "master-only"])
 @pytest.mark.parametrize("seed", SEEDS)
 def test_lbbd_proves_the_cpsat_optimum_on_random_instances(seed: int, partition: bool) -> None:
     case = random_case(seed)
     if case is None:
         pytest.skip("CP-SAT proves this instance infeasible")
-    res = solve(case.ci, "lbbd", case.variant, time_limit=30, params={"partition": partition})
+    params = {"partition": partition, "rush": partition}
+    res = solve(case.ci, "lbbd", case.variant, time_limit=30, params=params)
     assert res.status == "optimal" and res.objective == case.optimum
     assert res.schedule is not None and verify(res.schedule, case.ci, case.variant).ok
 
