@@ -7,6 +7,8 @@ is a bug, raised as :class:`ScheduleBug`, never a data point.
 
 Names: ``cpsat``, ``milp`` (``milp:highs`` by default; ``milp:gurobi``, ``milp:cplex``,
 ``milp:scip``, ``milp:cbc`` when installed), ``brute``, ``greedy``, ``apso``, ``pso``, ``ga``, ``ig`` (iterated greedy).
+``lbbd`` takes ``warm_ig=SECONDS`` here, in the registry: ``ig`` first, then ``lbbd`` from its
+schedule, both within the one time limit (:func:`_lbbd_after_ig`).
 To add a solver, write a module with ``solve(compiled, options)`` and add a line to
 ``SOLVERS`` (README: "Adding a solver").
 """
@@ -133,20 +135,34 @@ def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
 
 
 def _lbbd_params(params: dict[str, Any]) -> None:
-    """``lbbd``: ``partition``, ``rush`` (booleans) and the registry's ``warm_ig`` (seconds)."""
+    """``lbbd``: ``partition``, ``rush`` (booleans) and the registry's ``warm_ig`` (seconds);
+    strings from ``--param`` are accepted (``true``/``false``, a number)."""
     import math
 
-    rest = dict(params)
-    if "warm_ig" in rest:
-        value = rest.pop("warm_ig")
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if not ok or not math.isfinite(value) or value < 0:
+    for key, value in params.items():
+        if key == "warm_ig":
+            try:
+                seconds = float(value) if not isinstance(value, bool) else math.nan
+            except (TypeError, ValueError):
+                seconds = math.nan
+            if not math.isfinite(seconds) or seconds < 0:
+                raise SolverError(
+                    f"warm_ig must be a number of seconds >= 0, got {value!r}",
+                    field="params.warm_ig",
+                    fix="e.g. --param warm_ig=10",
+                )
+        elif key in ("partition", "rush"):
+            text = str(value).lower()
+            if not isinstance(value, bool) and text not in ("true", "false", "1", "0"):
+                raise SolverError(
+                    f"{key} must be true or false, got {value!r}", field=f"params.{key}"
+                )
+        else:
             raise SolverError(
-                f"warm_ig must be a number of seconds >= 0, got {value!r}",
-                field="params.warm_ig",
-                fix="e.g. --param warm_ig=10",
+                f"unknown parameter {key!r}",
+                field=f"params.{key}",
+                fix="use partition, rush, warm_ig",
             )
-    _decoder_params("partition", "rush", safety=False)(rest, None)
 
 
 #: How each solver's ``params`` are checked before anything runs (issue 16): one place. A

@@ -27,6 +27,16 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
 * **Root bound**: the ladder of :mod:`formulation.bounds` (flow LP, and the DP partition bound
   when M <= 12) and, for ``charging=full`` and EU, the bisection column-generation bound of
   :mod:`formulation.colgen` (routes priced by the DP over the acyclic task graph).
+* **Early rush** (small instances whose fleet must charge, ``charging=full``, M <=
+  ``RUSH_MAX_TASKS``): instead of the master, :mod:`formulation.rush` lists every partition
+  below the incumbent with a bound that adds the chargers' capacity for the robots' first
+  charges, and each candidate, in bound order, is solved exactly by the subproblem; the
+  incumbent falls as they are solved, and when the next candidate's bound reaches it, it is
+  optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16, results/exact/).
+* **Warm start**: the warm start's own schedule is kept as an incumbent (when it reads back
+  into robot plans that verify), besides its assignment re-timed by the DP; the registry
+  chains ``ig -> lbbd`` with ``--param warm_ig=SECONDS`` (:mod:`easdst.solvers`: this layer may
+  not import ``heuristics/``).
 
 Decision (master): the CP-SAT master over assignments, not column generation with bisection:
 the DP prices a given subset in microseconds, but pricing new columns is a resource-constrained
@@ -35,7 +45,8 @@ not build in the time given; the master with strengthened DP cuts is the smaller
 results and the gaps it leaves are in ``results/exact/certified_gap.md``.
 
 ``options.params``: ``partition`` (default True) adds the DP min-max partition bound at the
-root when M <= 12 (tests switch it off to exercise the master and the subproblems).
+root when M <= 12, ``rush`` (default True) the early-rush enumeration (tests switch both off
+to exercise the master and the subproblems).
 
 Time: ``options.time_limit`` (default 60 s) is wall time from the call; every CP-SAT call gets
 at most what is left. Status ``optimal`` only when the bound reaches the objective;
@@ -75,6 +86,11 @@ LNS_SHARE = 0.4
 LP_SHARE = 0.25
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
+#: The same two shares after a warm start (``ig``'s schedule, issue 13): the LNS then gains
+#: little (measured, Scenario B N = 6: 19973 -> 19942 in 50 s) and the column bound needs the
+#: time (validation case, load 5-6: one bisection step took 10.6 s; 16.5 s proved nothing).
+WARM_LNS_SHARE = 0.2
+WARM_COLGEN_SHARE = 0.45
 #: Seconds kept free at the end for model building, reading and verifying (measured: a
 #: master loop at M = 15 overran a 60 s limit by 2.2 s without it, at load 10).
 SAFETY_S = 1.0
@@ -710,14 +726,15 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         from formulation.flow_lp import flow_lp_bound
 
         root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * limit))
-    use_partition = bool(options.params.get("partition", True))
+    use_partition = _flag(options.params, "partition")
     part = partition_bound(compiled, variant) if use_partition and compiled.n_tasks <= 12 else None
     root = max(root, part or 0)
     stats["root_bound"] = root
     bound = root
     rush = best is not None and _rush_applies(compiled, variant, options)
     if best is not None and best.makespan > bound:
-        share = RUSH_LNS_SHARE if rush else LNS_SHARE
+        warm = options.warm_start is not None
+        share = RUSH_LNS_SHARE if rush else (WARM_LNS_SHARE if warm else LNS_SHARE)
         best = lns(ev, best, min(deadline, time.perf_counter() + share * limit), rng, bound)
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
         best = _polish(
@@ -741,9 +758,8 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         and (variant.charging == "full" or not variant.aware)
         and compiled.n_tasks <= COLGEN_MAX_TASKS
     ):
-        bound = max(
-            bound, _column_bound(compiled, variant, best, bound, COLGEN_SHARE * limit, stats)
-        )
+        share = WARM_COLGEN_SHARE if options.warm_start is not None else COLGEN_SHARE
+        bound = max(bound, _column_bound(compiled, variant, best, bound, share * limit, stats))
     mono = RobotDP(compiled, variant, monotone=True)
     horizon = best.makespan if best is not None else int(compiled.deadline.max(initial=0)) + 1
     eligible = np.ones((compiled.n_robots, compiled.n_tasks), dtype=bool)
@@ -773,13 +789,19 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     return _result(compiled, variant, best, bound, stats, t0)
 
 
+def _flag(params: dict[str, Any], key: str) -> bool:
+    """A boolean parameter (default True); ``--param`` gives strings such as ``false``."""
+    value = params.get(key, True)
+    return value.lower() in ("true", "1") if isinstance(value, str) else bool(value)
+
+
 def _rush_applies(compiled: CompiledInstance, variant: Variant, options: SolveOptions) -> bool:
     """The early-rush enumeration: small instances whose fleet must charge (full charging)."""
     from formulation.bounds import forced_charge_time
     from formulation.rush import RUSH_MAX_ROBOTS, RUSH_MAX_TASKS
 
     return (
-        bool(options.params.get("rush", True))
+        _flag(options.params, "rush")
         and variant.aware
         and variant.charging == "full"
         and compiled.n_tasks <= RUSH_MAX_TASKS
@@ -827,8 +849,10 @@ def _rush_phase(
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
+        # only a schedule below the incumbent matters: upper = incumbent - 1 (a refutation
+        # is then an infeasibility proof, not an optimality proof at the incumbent)
         status, _, sub_bound, sched = solve_fixed_assignment(
-            compiled, variant, cand.assign, cand.value, best.makespan, min(left, 5.0)
+            compiled, variant, cand.assign, cand.value, best.makespan - 1, min(left, 5.0)
         )
         stats["subproblems"] += 1
         if sched is not None and sched.makespan < best.makespan:

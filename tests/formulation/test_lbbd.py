@@ -82,3 +82,10 @@ def test_registry_chain_ig_then_lbbd_keeps_the_limit_and_never_loses_igs_schedul
 def test_registry_refuses_a_bad_warm_ig_with_the_field(bad: object) -> None:
     with pytest.raises(SolverError, match="warm_ig"):
         solve(synthetic(seed=0), "lbbd", Variant("fixed", "full"), params={"warm_ig": bad})
+
+
+def test_lbbd_takes_its_parameters_as_strings_from_the_command_line() -> None:
+    ci = synthetic(seed=0, robots=2, tasks=4)
+    params = {"partition": "false", "rush": "false", "warm_ig": "0"}
+    res = solve(ci, "lbbd", Variant("fixed", "full"), time_limit=5, params=params)
+    assert res.status == "optimal" and res.stats["warm_ig"]["seconds"] == 0.0
