@@ -241,7 +241,10 @@ def main(argv: list[str] | None = None) -> int:
         for path in args.merge:
             part = json.loads(path.read_text())
             data["rows"] += part["rows"]
-            data["ladder"].update(part["ladder"])
+            for name, entry in part["ladder"].items():  # every ladder is valid: keep the best
+                have = data["ladder"].get(name)
+                if have is None or (entry["best"] or 0) > (have["best"] or 0):
+                    data["ladder"][name] = entry
     else:
         data = run(args)
     table = report(data) if data["rows"] else ""

@@ -23,6 +23,11 @@ so the minimum over orders is the optimum. Any schedule of makespan T contains s
 intervals (its real first charges are at least as long), so the value is a valid bound for the
 partition.
 
+:class:`RushEnumeration` is the plain-Python reference (tests compare against it);
+:class:`CompiledRush` runs the same search in Numba under a node budget and is what
+:mod:`formulation.lbbd` uses (measured at the N = 4 frontier, load 5: M = 12 in 0.2 s,
+M = 14 in 0.8 s, M = 16 in 4-6 s and 75 M nodes, against 12-48 s in Python).
+
 Decision (measured at the N = 4 frontier, M = 12, load 7-10): a CP-SAT master over the
 enumerated routes with the same rush intervals on a cumulative did not decide ``T = 7629`` in
 20 s, and even without the intervals CP-SAT did not refute ``T = 6926`` (the DP partition
@@ -44,7 +49,9 @@ from easdst.decoder.charging_dp import _NO_LIMIT, MODE_FULL, RobotDP, _dp
 from easdst.result import Variant
 
 #: Enumeration up to this many tasks (2^M subset tables per robot, 3^M partial partitions).
-RUSH_MAX_TASKS = 18
+#: Measured at the N = 4 frontier, load 5-6: M = 16 enumerates in 6 s; at M = 18 the tables
+#: and first-charge options alone overran a 60 s limit by 19 s (not node-budgeted).
+RUSH_MAX_TASKS = 16
 #: And this many robots (the rush tries every order of the charging robots' intervals).
 RUSH_MAX_ROBOTS = 6
 _INF = np.int64(2**62)
