@@ -66,6 +66,7 @@ def test_registry_chain_ig_then_lbbd_keeps_the_limit_and_never_loses_igs_schedul
     ci = synthetic(seed=3, robots=3, tasks=12, capacity=1, battery=0.2)
     variant = Variant("fixed", "full")
     solve(ci, "ig", variant, time_limit=0.2)  # Numba compiles on first use (then cached)
+    solve(ci, "lbbd", variant, time_limit=0.5)
     ig = solve(ci, "ig", variant, time_limit=0.5, seed=0)
     t0 = time.perf_counter()
     res = solve(ci, "lbbd", variant, time_limit=2.0, seed=0, params={"warm_ig": 0.5})
