@@ -27,6 +27,16 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
 * **Root bound**: the ladder of :mod:`formulation.bounds` (flow LP, and the DP partition bound
   when M <= 12) and, for ``charging=full`` and EU, the bisection column-generation bound of
   :mod:`formulation.colgen` (routes priced by the DP over the acyclic task graph).
+* **Early rush** (small instances whose fleet must charge, ``charging=full``, M <=
+  ``RUSH_MAX_TASKS``): instead of the master, :mod:`formulation.rush` lists every partition
+  below the incumbent with a bound that adds the chargers' capacity for the robots' first
+  charges, and each candidate, in bound order, is solved exactly by the subproblem; the
+  incumbent falls as they are solved, and when the next candidate's bound reaches it, it is
+  optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16, results/exact/).
+* **Warm start**: the warm start's own schedule is kept as an incumbent (when it reads back
+  into robot plans that verify), besides its assignment re-timed by the DP; the registry
+  chains ``ig -> lbbd`` with ``--param warm_ig=SECONDS`` (:mod:`easdst.solvers`: this layer may
+  not import ``heuristics/``).
 
 Decision (master): the CP-SAT master over assignments, not column generation with bisection:
 the DP prices a given subset in microseconds, but pricing new columns is a resource-constrained
@@ -35,7 +45,8 @@ not build in the time given; the master with strengthened DP cuts is the smaller
 results and the gaps it leaves are in ``results/exact/certified_gap.md``.
 
 ``options.params``: ``partition`` (default True) adds the DP min-max partition bound at the
-root when M <= 12 (tests switch it off to exercise the master and the subproblems).
+root when M <= 12, ``rush`` (default True) the early-rush enumeration (tests switch both off
+to exercise the master and the subproblems).
 
 Time: ``options.time_limit`` (default 60 s) is wall time from the call; every CP-SAT call gets
 at most what is left. Status ``optimal`` only when the bound reaches the objective;
@@ -75,6 +86,11 @@ LNS_SHARE = 0.4
 LP_SHARE = 0.25
 POLISH_SHARE = 0.05
 COLGEN_SHARE = 0.3
+#: The same two shares after a warm start (``ig``'s schedule, issue 13): the LNS then gains
+#: little (measured, Scenario B N = 6: 19973 -> 19942 in 50 s) and the column bound needs the
+#: time (validation case, load 5-6: one bisection step took 10.6 s; 16.5 s proved nothing).
+WARM_LNS_SHARE = 0.2
+WARM_COLGEN_SHARE = 0.45
 #: Seconds kept free at the end for model building, reading and verifying (measured: a
 #: master loop at M = 15 overran a 60 s limit by 2.2 s without it, at load 10).
 SAFETY_S = 1.0
@@ -86,6 +102,20 @@ MASTER_UNTIL = 0.55
 #: Above this many tasks the master is skipped and the rest of the time goes to LNS: measured
 #: on Scenario A, M = 15..40 in 60 s, the master's bound never rose above the root bound.
 MASTER_MAX_TASKS = 24
+#: The column-generation bound only up to this many tasks (measured, 60 s at load 4-16: it
+#: raised the bound over the flow LP at Scenario A M = 15..40 and the validation case (M = 50,
+#: N = 4: 13831 -> 14524), never at Scenario A M = 45..80 or at M = 100, where one pricing round
+#: took 95 s; above it, its time goes to the LNS).
+COLGEN_MAX_TASKS = 50
+#: With the early-rush enumeration (:mod:`formulation.rush`): the LNS share before it.
+RUSH_LNS_SHARE = 0.1
+#: Search nodes per second of time left that the compiled enumeration may visit (a node
+#: budget: Numba cannot read the clock; measured 1.7e7/s on one thread at load 5, so the
+#: budget holds at a third of that speed).
+RUSH_NODES_PER_S = 5_000_000
+#: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
+#: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
+LP_SOLVE_MAX_ARCS = 25_000
 
 
 # ============================================================================ evaluation
@@ -537,19 +567,40 @@ def _strengthen(dp: RobotDP, r: int, tasks: list[int], above: int) -> tuple[list
 def _start(
     compiled: CompiledInstance, variant: Variant, ev: Evaluator, options: SolveOptions
 ) -> Evaluated | None:
-    """The best of the warm start's assignment and the greedy one, evaluated by the DP."""
+    """The best of the warm start (its schedule as it is, and its assignment evaluated by the
+    DP) and the greedy assignment evaluated by the DP."""
     cands = []
+    best = _warm_schedule(compiled, variant, options.warm_start)
     if options.warm_start is not None and options.warm_start.schedule is not None:
         a = np.array(options.warm_start.schedule.assignment(compiled.n_tasks), dtype=np.int64)
         if (a >= 0).all():
             cands.append(a)
     cands.append(greedy_assignment(compiled, energy_aware=variant.aware))
-    best = None
     for a in cands:
         got = ev.evaluate(a)
         if got is not None and (best is None or got.makespan < best.makespan):
             best = got
     return best
+
+
+def _warm_schedule(
+    compiled: CompiledInstance, variant: Variant, warm: Result | None
+) -> Evaluated | None:
+    """The warm start's own schedule as an incumbent, when it reads back into robot plans
+    that rebuild a schedule passing :func:`verify` (measured: re-timing ``ig``'s assignment
+    by the DP lost 7626 -> 8350 at the N = 4, M = 12 frontier)."""
+    if warm is None or warm.schedule is None or warm.objective is None:
+        return None
+    assign = warm.schedule.assignment(compiled.n_tasks)
+    if min(assign, default=0) < 0:
+        return None
+    plans = _plans_of(compiled, warm.schedule)
+    if plans is None:
+        return None
+    got = Evaluated(max((p.end for p in plans), default=0), tuple(assign), plans)
+    if not verify(got.schedule(compiled), compiled, variant).ok:
+        return None
+    return got
 
 
 def _polish(
@@ -606,8 +657,15 @@ def _monolithic(
     warm = Result(
         "lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(compiled)
     )
+    t1 = time.perf_counter()
     res = cpsat.solve(compiled, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
-    stats["cpsat_phase"] = {"status": res.status, "objective": res.objective, "bound": res.bound}
+    stats["cpsat_phase"] = {
+        "status": res.status,
+        "objective": res.objective,
+        "bound": res.bound,
+        "limit_s": round(seconds, 2),
+        "wall_s": round(time.perf_counter() - t1, 2),
+    }
     if res.bound is not None:
         bound = max(bound, int(res.bound))
     if res.objective is not None and res.schedule is not None and res.objective < best.makespan:
@@ -663,19 +721,21 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     if best is not None:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
     root = lower_bound(compiled, variant)
-    if (
-        arc_count(compiled, variant) > LP_MAX_ARCS
-    ):  # not in lower_bound: give it a share of the time
+    if LP_MAX_ARCS < arc_count(compiled, variant) <= LP_SOLVE_MAX_ARCS:
+        # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
         root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * limit))
-    use_partition = bool(options.params.get("partition", True))
+    use_partition = _flag(options.params, "partition")
     part = partition_bound(compiled, variant) if use_partition and compiled.n_tasks <= 12 else None
     root = max(root, part or 0)
     stats["root_bound"] = root
     bound = root
+    rush = best is not None and _rush_applies(compiled, variant, options)
     if best is not None and best.makespan > bound:
-        best = lns(ev, best, min(deadline, time.perf_counter() + LNS_SHARE * limit), rng, bound)
+        warm = options.warm_start is not None
+        share = RUSH_LNS_SHARE if rush else (WARM_LNS_SHARE if warm else LNS_SHARE)
+        best = lns(ev, best, min(deadline, time.perf_counter() + share * limit), rng, bound)
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
         best = _polish(
             compiled,
@@ -685,14 +745,21 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             min(POLISH_SHARE * limit, deadline - time.perf_counter()),
         )
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    if rush and best is not None and best.makespan > bound:
+        bound, best = _rush_phase(compiled, variant, best, bound, deadline, stats, t0)
+        if bound < best.makespan:
+            bound, best = _monolithic(
+                compiled, variant, best, bound, deadline - SAFETY_S, stats, t0
+            )
+        return _result(compiled, variant, best, bound, stats, t0)
     if (
         best is not None
         and best.makespan > bound
         and (variant.charging == "full" or not variant.aware)
+        and compiled.n_tasks <= COLGEN_MAX_TASKS
     ):
-        bound = max(
-            bound, _column_bound(compiled, variant, best, bound, COLGEN_SHARE * limit, stats)
-        )
+        share = WARM_COLGEN_SHARE if options.warm_start is not None else COLGEN_SHARE
+        bound = max(bound, _column_bound(compiled, variant, best, bound, share * limit, stats))
     mono = RobotDP(compiled, variant, monotone=True)
     horizon = best.makespan if best is not None else int(compiled.deadline.max(initial=0)) + 1
     eligible = np.ones((compiled.n_robots, compiled.n_tasks), dtype=bool)
@@ -720,6 +787,84 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             )
     stats["cuts"] = master.cuts
     return _result(compiled, variant, best, bound, stats, t0)
+
+
+def _flag(params: dict[str, Any], key: str) -> bool:
+    """A boolean parameter (default True); ``--param`` gives strings such as ``false``."""
+    value = params.get(key, True)
+    return value.lower() in ("true", "1") if isinstance(value, str) else bool(value)
+
+
+def _rush_applies(compiled: CompiledInstance, variant: Variant, options: SolveOptions) -> bool:
+    """The early-rush enumeration: small instances whose fleet must charge (full charging)."""
+    from formulation.bounds import forced_charge_time
+    from formulation.rush import RUSH_MAX_ROBOTS, RUSH_MAX_TASKS
+
+    return (
+        _flag(options.params, "rush")
+        and variant.aware
+        and variant.charging == "full"
+        and compiled.n_tasks <= RUSH_MAX_TASKS
+        and compiled.n_robots <= RUSH_MAX_ROBOTS
+        and forced_charge_time(compiled, variant) > 0
+    )
+
+
+def _rush_phase(
+    compiled: CompiledInstance,
+    variant: Variant,
+    best: Evaluated,
+    bound: int,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[int, Evaluated]:
+    """Every partition below the incumbent with its early-rush bound, then each one solved
+    exactly in bound order (:mod:`formulation.rush`).
+
+    The bound is valid at every step: an assignment below the incumbent is a candidate, and a
+    candidate is either refuted (its exact subproblem has nothing below the incumbent), or
+    left with the larger of its rush bound and its subproblem's bound; the least of those and
+    of the next unprocessed candidate's bound bounds the optimum.
+    """
+    from formulation.rush import CompiledRush
+
+    t1 = time.perf_counter()
+    en = CompiledRush(compiled, variant)
+    bound = max(bound, en.partition_bound())
+    left = max(0.0, deadline - SAFETY_S - time.perf_counter())
+    cands = en.search(best.makespan, max_nodes=int(RUSH_NODES_PER_S * left))
+    info: dict[str, Any] = {"enumerate_s": round(time.perf_counter() - t1, 2), **en.stats}
+    stats["rush"] = info
+    if cands is None:
+        return bound, best
+    info["candidates"] = len(cands)
+    open_low: list[int] = []  # bounds of candidates left undecided
+    k = 0
+    while k < len(cands):
+        cand = cands[k]
+        if cand.value >= best.makespan:
+            k = len(cands)
+            break
+        left = deadline - SAFETY_S - time.perf_counter()
+        if left <= 0.05:
+            break
+        # only a schedule below the incumbent matters: upper = incumbent - 1 (a refutation
+        # is then an infeasibility proof, not an optimality proof at the incumbent)
+        status, _, sub_bound, sched = solve_fixed_assignment(
+            compiled, variant, cand.assign, cand.value, best.makespan - 1, min(left, 5.0)
+        )
+        stats["subproblems"] += 1
+        if sched is not None and sched.makespan < best.makespan:
+            best = sched
+            stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+        if status == "unknown":
+            open_low.append(max(cand.value, sub_bound))
+        k += 1
+    low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
+    info["decided"], info["undecided"] = k - len(open_low), len(open_low)
+    info["bound"] = low
+    return max(bound, min(low, best.makespan)), best
 
 
 def _loop(
