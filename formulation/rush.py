@@ -52,8 +52,11 @@ from easdst.result import Variant
 #: Measured at the N = 4 frontier, load 5-6: M = 16 enumerates in 6 s; at M = 18 the tables
 #: and first-charge options alone overran a 60 s limit by 19 s (not node-budgeted).
 RUSH_MAX_TASKS = 16
-#: And this many robots (the rush tries every order of the charging robots' intervals).
-RUSH_MAX_ROBOTS = 6
+#: And this many robots (the rush tries every order of the charging robots' intervals, so a
+#: node costs up to N! list schedules and the node budget, measured at N = 4, does not hold
+#: above: a paper-c instance with N = 6, M = 16 ran 87 s on a 20 s limit with the rush and
+#: 18 s without it, measured 2026-12-17 at load 4).
+RUSH_MAX_ROBOTS = 4
 _INF = np.int64(2**62)
 
 
