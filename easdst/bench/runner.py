@@ -131,6 +131,24 @@ def _warm_up_once() -> None:
     _WARM.update(warm_up() or {"none": 0.0})
 
 
+def _warm_up_exact_once() -> None:
+    """Compile the decomposition's Numba kernels (per-robot DP, subset tables, early rush) once
+    per worker process, before the first reference's clock starts: a tiny short-battery
+    instance through ``lbbd`` (about 2 s when Numba's disk cache is warm)."""
+    if "lbbd" in _WARM:
+        return
+    import time
+
+    from easdst.compile import compile_instance
+    from easdst.generate import generate
+    from easdst.solvers import solve
+    from heuristics.warmup import KNOBS
+
+    t0 = time.perf_counter()
+    solve(compile_instance(generate("random", **KNOBS)), "lbbd", Variant(), time_limit=5.0)
+    _WARM["lbbd"] = time.perf_counter() - t0
+
+
 def reference_task(
     compiled: CompiledInstance, instance: str, variant: Variant, policy: Any
 ) -> tuple[ReferenceRow, list[SourceRow]]:
@@ -141,6 +159,8 @@ def reference_task(
 
     _single_threaded()
     _warm_up_once()
+    if any(step.solver == "lbbd" for step in policy.steps()):
+        _warm_up_exact_once()
     try:
         return compute_reference(compiled, instance, variant, policy)
     except (ScheduleBug, BelowOptimumBug):
