@@ -35,22 +35,31 @@ def test_there_are_committed_stores_to_check() -> None:
     assert all(isinstance(p, Path) for p in STORES)
 
 
-CLAIMS = sorted(
-    p for p in paths.ROOT.glob("results/*/claims.md") if (p.parent / "results.sqlite").is_file()
+CLAIMS = sorted(paths.ROOT.glob("results/*/claims.md")) + sorted(
+    paths.ROOT.glob("results/claims.md")
 )
+
+
+def _claims_stores(claims: Path) -> list[Path]:
+    """The stores a claims file names in its "Made by `easdst report claims ...`" line."""
+    line = next(x for x in claims.read_text().splitlines() if x.startswith("Made by"))
+    command = line.split("`")[1].split()
+    assert command[:3] == ["easdst", "report", "claims"], line
+    return [Path(p) for p in command[3:]]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("claims", CLAIMS, ids=lambda p: p.parent.name)
-def test_committed_claims_regenerate_byte_for_byte_from_the_committed_store(
+def test_committed_claims_regenerate_byte_for_byte_from_the_committed_stores(
     tmp_path, monkeypatch, claims
 ):
-    """`easdst report claims results/NAME/results.sqlite -o ...` (the command the file names)."""
+    """`easdst report claims STORE...` (the command the file names), run on copies."""
     from easdst.bench.claims import write_claims
 
-    rel = Path("results") / claims.parent.name / "results.sqlite"
-    (tmp_path / rel).parent.mkdir(parents=True)
-    shutil.copy(claims.parent / "results.sqlite", tmp_path / rel)
+    stores = _claims_stores(claims)
+    for rel in stores:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(paths.ROOT / rel, tmp_path / rel)  # the claims never write into a store
     monkeypatch.chdir(tmp_path)
-    write_claims([rel], tmp_path / "claims.md")
+    write_claims(stores, tmp_path / "claims.md")
     assert (tmp_path / "claims.md").read_bytes() == claims.read_bytes()
