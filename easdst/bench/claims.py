@@ -26,7 +26,9 @@ The claims of the source:
     schedule whose stochastic execution had no failure (no robot ran flat); one-sample test of
     rate - 0.99 > 0.
 (e) **EA finishes sooner when energy binds**: (EU - EA) / EU of the executed makespan, every
-    method that ran both variants (per instance the mean over them). It is the claim of
+    method that ran both variants (per instance the mean over them). In (a) and (e) an
+    execution in which a robot ran flat did not finish: its makespan is infinite and the
+    instance's gain 100 % (the time at which it stopped is not a makespan). It is the claim of
     Scenario C (``paper-c``); it is printed for every scenario so that the reader sees where
     it holds.
 
@@ -74,6 +76,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from easdst.bench.stats import TOO_FEW, Interval, PairedTest, bootstrap_mean, holm
@@ -173,17 +176,32 @@ def _method_label(row: Any) -> str:
 
 # ----------------------------------------------------------------------------- claims
 def _ea_gain(values: pd.DataFrame) -> pd.Series:
-    """(EU - EA) / EU of the mean executed makespan per instance (mean over methods), in %."""
+    """(EU - EA) / EU of the mean executed makespan per instance (mean over methods), in %.
+
+    An execution that did not finish (a robot ran flat) has an infinite makespan
+    (:func:`easdst.bench.study_tables.instance_values`): where EU's does not finish and EA's
+    does, the gain is its limit, 100 %; an instance whose EA execution does not finish is
+    left out (it is counted by claim (d))."""
     ex = values.groupby(["instance", "energy"])["executed"].mean().unstack("energy")
     if not {"EA", "EU"} <= set(ex.columns):
         return pd.Series(dtype=float)
-    return ((ex["EU"] - ex["EA"]) / ex["EU"] * 100.0).dropna()
+    ea, eu = ex["EA"], ex["EU"]
+    gain = (eu - ea) / eu * 100.0
+    gain[np.isinf(eu) & np.isfinite(ea)] = 100.0
+    return gain[np.isfinite(ea)].dropna()
+
+
+def _eu_unfinished(values: pd.DataFrame) -> int:
+    """Instances where some EU execution did not finish."""
+    ex = values.groupby(["instance", "energy"])["executed"].mean().unstack("energy")
+    return int(np.isinf(ex["EU"]).sum()) if "EU" in ex else 0
 
 
 def claim_ea_gain(scenario: str, values: pd.DataFrame, *, paper_only: bool) -> Claim:
     """(a) with ``paper_only`` (the study's heuristics, size 15 %), else (e)."""
     sub = _paper(values) if paper_only else _both_variants(values)
     gain = _ea_gain(sub)
+    unfinished = _eu_unfinished(sub)
     iv = bootstrap_mean(gain)
     test = _wilcoxon(
         gain.tolist(), [0.0] * len(gain), names=("EA gain", "0"), alternative="greater"
@@ -196,7 +214,9 @@ def claim_ea_gain(scenario: str, values: pd.DataFrame, *, paper_only: bool) -> C
     return Claim(
         scenario,
         name,
-        f"EA shorter by {iv.text()} % ({methods}; {iv.n} instances)",
+        f"EA shorter by {iv.text()} % ({methods}; {iv.n} instances"
+        + (f"; on {unfinished} an EU execution ran a robot flat: 100 %" if unfinished else "")
+        + ")",
         iv,
         0.0,
         "above",

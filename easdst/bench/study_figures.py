@@ -163,7 +163,8 @@ def ea_versus_eu(values: pd.DataFrame, out: Path, name: str = "ea-eu-executed") 
             ]
             pts = []
             for size, g in sub.groupby(axis):
-                iv = bootstrap_mean(g["executed"] / 10.0)
+                done = g["executed"].replace([np.inf, -np.inf], np.nan)  # finished only
+                iv = bootstrap_mean(done / 10.0)
                 if iv.n:
                     pts.append((size, iv.mean, iv.low, iv.high))
             if not pts:

@@ -99,12 +99,30 @@ def instance_values(runs: pd.DataFrame, ref_col: str = "ref") -> pd.DataFrame:
                 "WRE": errs.wre,
                 "gap_best": gap_to_bound(best, bound),
                 "gap_mean": gap_to_bound(mean, bound),
-                "executed": float(executed.mean()) if executed.notna().any() else math.nan,
+                "executed": _executed(executed, failures, sub["objective"]),
+                "unfinished": int(
+                    (
+                        sub["objective"].notna().to_numpy() & (failures.fillna(0).to_numpy() > 0)
+                    ).sum()
+                ),
                 "time_s": float(pd.to_numeric(sub["runtime_s"], errors="coerce").mean()),
                 "time_med": float(pd.to_numeric(sub["runtime_s"], errors="coerce").median()),
             }
         )
     return pd.DataFrame(rows)
+
+
+def _executed(executed: pd.Series, failures: pd.Series, objective: pd.Series) -> float:
+    """Mean executed makespan of the runs with a schedule; ``inf`` if any of them did not
+    finish (a robot ran flat: the time at which its execution stopped is not a makespan, and
+    counting it would make a swarm that never completes the work look fast); NaN without one."""
+    planned = objective.notna().to_numpy()
+    if not planned.any():
+        return math.nan
+    if (failures.fillna(0).to_numpy()[planned] > 0).any():
+        return math.inf
+    done = executed[planned].dropna()
+    return float(done.mean()) if len(done) else math.nan
 
 
 def per_size_table(values: pd.DataFrame, *, seed: int = 20261217) -> pd.DataFrame:

@@ -108,3 +108,37 @@ def test_holm_corrects_within_a_claims_pairs_not_across_claims(study):
     assert len(b) == 2 and all(t is not None and t.p is not None for t in b)
     smaller = min(t.p for t in b)
     assert min(t.p_holm for t in b) == pytest.approx(min(1.0, 2 * smaller))  # m = 2, not all
+
+
+def test_an_eu_execution_that_runs_a_robot_flat_never_counts_as_finishing_sooner():
+    """Scenario C: EU plans run robots flat and stop early; that stop is not a makespan."""
+    import math
+
+    import pandas as pd
+
+    from easdst.bench.claims import _ea_gain, _eu_unfinished
+
+    values = pd.DataFrame(
+        {
+            "instance": ["i1", "i1", "i2", "i2", "i3", "i3"],
+            "energy": ["EA", "EU", "EA", "EU", "EA", "EU"],
+            # i1: EU ran flat (infinite); i2: both finish; i3: EA did not finish (left out)
+            "executed": [8000.0, math.inf, 900.0, 1000.0, math.inf, 700.0],
+        }
+    )
+    gain = _ea_gain(values)
+    assert gain.to_dict() == {"i1": 100.0, "i2": 10.0}
+    assert _eu_unfinished(values) == 1
+
+
+def test_instance_values_marks_an_execution_with_a_failure_as_unfinished():
+    import math
+
+    import pandas as pd
+
+    from easdst.bench.study_tables import _executed
+
+    ok = pd.Series([0, 0])
+    assert _executed(pd.Series([700.0, 900.0]), ok, pd.Series([1, 1])) == 800.0
+    assert _executed(pd.Series([700.0, 900.0]), pd.Series([0, 2]), pd.Series([1, 1])) == math.inf
+    assert math.isnan(_executed(pd.Series([None, None]), ok, pd.Series([None, None])))
