@@ -189,15 +189,21 @@ def arc_count(compiled: CompiledInstance, variant: Variant) -> int:
     return compiled.n_robots * per_robot
 
 
-def lower_bound(compiled: CompiledInstance, variant: Variant) -> int:
-    """The best valid lower bound that is cheap enough to compute at every solve (docstring)."""
+def lower_bound(
+    compiled: CompiledInstance, variant: Variant, lp_seconds: float | None = None
+) -> int:
+    """The best valid lower bound that is cheap enough to compute at every solve (docstring).
+
+    ``lp_seconds`` caps the flow LP's wall time (HiGHS ``time_limit``; an LP stopped by it
+    contributes nothing, so the bound stays valid); None: no cap. Below 0.05 s it is skipped.
+    """
     best = max(cheap_bound(compiled, variant), dp_single_bound(compiled, variant))
     if variant.aware:  # the EU relaxation: EA only adds constraints
         best = max(best, work_bound(compiled, Variant(variant.sequence, "full", "unaware")))
-    if arc_count(compiled, variant) <= LP_MAX_ARCS:
+    if arc_count(compiled, variant) <= LP_MAX_ARCS and (lp_seconds is None or lp_seconds >= 0.05):
         from formulation.flow_lp import flow_lp_bound
 
-        best = max(best, flow_lp_bound(compiled, variant))
+        best = max(best, flow_lp_bound(compiled, variant, lp_seconds))
     return best
 
 

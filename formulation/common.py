@@ -328,14 +328,26 @@ class Frame:
     infeasible: str | None = None
 
 
-def root_bound(compiled: CompiledInstance, variant: Variant) -> int:
-    """``lower_bound`` of the variant, and for EA also of its EU relaxation (module docstring)."""
+#: Share of the remaining time limit each root flow LP may take (the solver needs the rest).
+ROOT_LP_SHARE = 0.2
+
+
+def root_bound(compiled: CompiledInstance, variant: Variant, budget: Budget | None = None) -> int:
+    """``lower_bound`` of the variant, and for EA also of its EU relaxation (module docstring).
+
+    With a ``budget``, each flow LP gets at most ``ROOT_LP_SHARE`` of the time left (a time limit
+    is wall time of the whole solve: at M = 40, N = 6 with free sequences the two LPs took 1.1 s,
+    all of a 1 s limit, measured 2026-12-17).
+    """
     from formulation.bounds import lower_bound
 
-    bound = lower_bound(compiled, variant)
+    def share() -> float | None:
+        return None if budget is None else ROOT_LP_SHARE * budget.remaining()
+
+    bound = lower_bound(compiled, variant, share())
     if variant.aware:
         relaxed = Variant(variant.sequence, variant.charging, "unaware")
-        bound = max(bound, lower_bound(compiled, relaxed))
+        bound = max(bound, lower_bound(compiled, relaxed, share()))
     return bound
 
 
@@ -347,7 +359,7 @@ def frame(
 ) -> Frame:
     """The :class:`Frame` of ``compiled`` for ``variant``."""
     plan, source = initial_plan(compiled, variant, warm_start)
-    bound = root_bound(compiled, variant)
+    bound = root_bound(compiled, variant, budget)
     ready = budget.elapsed() if budget is not None else 0.0
     if plan is not None:
         horizon = plan.makespan(compiled)
