@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from functools import cache
 from typing import Any
 
 from easdst.compile import compile_instance
+from easdst.compiled import CompiledInstance
 from easdst.generate import generate
 from easdst.options import SolveOptions
 from easdst.result import Variant
@@ -40,6 +42,13 @@ KNOBS: dict[str, Any] = {
     "deadline_slack": 5.0,
     "seed": 1001,
 }
+
+
+@cache
+def tiny_instance() -> CompiledInstance:
+    """The compiled warm-up instance (:data:`KNOBS`), built once per process."""
+    return compile_instance(generate("random", **KNOBS))
+
 
 # per heuristic: the parameter sets whose code paths differ (compiled kernels)
 RUNS: dict[str, list[dict[str, Any]]] = {
@@ -67,7 +76,7 @@ def warm_up(names: Sequence[str] = NAMES) -> dict[str, float]:
     from heuristics import apso, ga, ig, pso
 
     solvers = {"ig": ig.solve, "apso": apso.solve, "pso": pso.solve, "ga": ga.solve}
-    compiled = compile_instance(generate("random", **KNOBS))
+    compiled = tiny_instance()
     took: dict[str, float] = {}
     for name in names:
         t0 = time.perf_counter()

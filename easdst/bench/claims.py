@@ -175,6 +175,11 @@ def _method_label(row: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- claims
+def _executed_by_energy(values: pd.DataFrame) -> pd.DataFrame:
+    """Mean executed makespan per instance (rows) and energy (columns), over the methods."""
+    return values.groupby(["instance", "energy"])["executed"].mean().unstack("energy")
+
+
 def _ea_gain(values: pd.DataFrame) -> pd.Series:
     """(EU - EA) / EU of the mean executed makespan per instance (mean over methods), in %.
 
@@ -182,7 +187,7 @@ def _ea_gain(values: pd.DataFrame) -> pd.Series:
     (:func:`easdst.bench.study_tables.instance_values`): where EU's does not finish and EA's
     does, the gain is its limit, 100 %; an instance whose EA execution does not finish is
     left out (it is counted by claim (d))."""
-    ex = values.groupby(["instance", "energy"])["executed"].mean().unstack("energy")
+    ex = _executed_by_energy(values)
     if not {"EA", "EU"} <= set(ex.columns):
         return pd.Series(dtype=float)
     ea, eu = ex["EA"], ex["EU"]
@@ -193,7 +198,7 @@ def _ea_gain(values: pd.DataFrame) -> pd.Series:
 
 def _eu_unfinished(values: pd.DataFrame) -> int:
     """Instances where some EU execution did not finish."""
-    ex = values.groupby(["instance", "energy"])["executed"].mean().unstack("energy")
+    ex = _executed_by_energy(values)
     return int(np.isinf(ex["EU"]).sum()) if "EU" in ex else 0
 
 

@@ -117,36 +117,32 @@ def _single_threaded() -> None:
             pass
 
 
-_WARM: dict[str, float] = {}
+_WARMED: set[str] = set()
 
 
 def _warm_up_once() -> None:
     """Compile the heuristics' Numba kernels once per worker process, before any clock starts
     (:mod:`heuristics.warmup`: otherwise the first timed run of a worker pays the compilation
-    inside its budget). Its duration is kept in ``_WARM`` (seconds per heuristic)."""
-    if _WARM:
+    inside its budget)."""
+    if "heuristics" in _WARMED:
         return
     from heuristics.warmup import warm_up
 
-    _WARM.update(warm_up() or {"none": 0.0})
+    warm_up()
+    _WARMED.add("heuristics")
 
 
 def _warm_up_exact_once() -> None:
     """Compile the decomposition's Numba kernels (per-robot DP, subset tables, early rush) once
-    per worker process, before the first reference's clock starts: a tiny short-battery
-    instance through ``lbbd`` (about 2 s when Numba's disk cache is warm)."""
-    if "lbbd" in _WARM:
+    per worker process, before the first reference's clock starts: the warm-up instance of
+    :mod:`heuristics.warmup` through ``lbbd`` (about 2 s when Numba's disk cache is warm)."""
+    if "lbbd" in _WARMED:
         return
-    import time
-
-    from easdst.compile import compile_instance
-    from easdst.generate import generate
     from easdst.solvers import solve
-    from heuristics.warmup import KNOBS
+    from heuristics.warmup import tiny_instance
 
-    t0 = time.perf_counter()
-    solve(compile_instance(generate("random", **KNOBS)), "lbbd", Variant(), time_limit=5.0)
-    _WARM["lbbd"] = time.perf_counter() - t0
+    solve(tiny_instance(), "lbbd", Variant(), time_limit=5.0)
+    _WARMED.add("lbbd")
 
 
 def reference_task(

@@ -100,11 +100,6 @@ def instance_values(runs: pd.DataFrame, ref_col: str = "ref") -> pd.DataFrame:
                 "gap_best": gap_to_bound(best, bound),
                 "gap_mean": gap_to_bound(mean, bound),
                 "executed": _executed(executed, failures, sub["objective"]),
-                "unfinished": int(
-                    (
-                        sub["objective"].notna().to_numpy() & (failures.fillna(0).to_numpy() > 0)
-                    ).sum()
-                ),
                 "time_s": float(pd.to_numeric(sub["runtime_s"], errors="coerce").mean()),
                 "time_med": float(pd.to_numeric(sub["runtime_s"], errors="coerce").median()),
             }
