@@ -146,11 +146,20 @@ class AlgorithmSpec:
 
 @dataclass(frozen=True)
 class ChainStep:
-    """One solver of the reference chain: a registry solver, its wall-clock budget and params."""
+    """One solver of the reference chain: a registry solver, its wall-clock budget and params.
+
+    ``max_tasks`` runs the step only on instances with at most that many tasks (e.g. a long
+    CP-SAT proof attempt where it can prove; ``None``: every instance).
+    """
 
     solver: str
     time_limit: float | None = 10.0
     params: dict[str, Any] = field(default_factory=dict)
+    max_tasks: int | None = None
+
+    def applies(self, n_tasks: int) -> bool:
+        """Whether this step runs on an instance with ``n_tasks`` tasks."""
+        return self.max_tasks is None or n_tasks <= self.max_tasks
 
 
 @dataclass(frozen=True)
@@ -204,6 +213,9 @@ class ReferencePolicy:
         data["known"] = Path(self.known).name if self.known else None
         if not self.chain:
             del data["chain"]
+        for step in data.get("chain", []):
+            if step["max_tasks"] is None:
+                del step["max_tasks"]
         if not self.bounds:
             del data["bounds"], data["bounds_time_limit"]
         return data
@@ -392,6 +404,7 @@ class ChainBlock(_Block):
     solver: str
     time_limit: Seconds = 10.0
     params: dict[str, Any] = Field(default_factory=dict)
+    max_tasks: Count | None = None
 
 
 class ReferenceBlock(_Block):
@@ -694,7 +707,9 @@ def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
                 field=f"{where}.solver",
                 fix="list each solver once (give it the larger budget)",
             )
-        out.append(ChainStep(block.solver, block.time_limit, dict(block.params)))
+        out.append(
+            ChainStep(block.solver, block.time_limit, dict(block.params), block.max_tasks)
+        )
     return tuple(out)
 
 

@@ -8,7 +8,8 @@ their summary in ``refs``:
 1. ``greedy`` (with ``warm_start = true``, the default): the greedy dispatch, the first hint;
 2. each solver of the chain in order (``[[reference.chain]]``, e.g. ``ig`` then ``lbbd``; the
    old single ``solver = "cpsat"`` is a chain of one), each with its own time limit and params
-   and **warm-started with the best schedule found so far**;
+   and **warm-started with the best schedule found so far**; a step is skipped once a solver
+   has proven its schedule optimal, and on instances with more tasks than its ``max_tasks``;
 3. with ``bounds = true``, every rung of the bound ladder
    (:func:`formulation.bounds.bound_ladder`: single-task, work, charger, per-robot DP, flow LP,
    EU work bound, partition DP), its optional rungs capped by ``bounds_time_limit``.
@@ -107,7 +108,10 @@ def compute_reference(
     best: Result | None = None
     if policy.warm_start:
         best = _greedy_source(compiled, instance, variant, sources)
+    proven = False
     for step in policy.steps():
+        if proven or not step.applies(compiled.n_tasks):
+            continue  # nothing can beat a proven optimum; the step is sized for smaller M
         try:
             result = _chain_solve(compiled, variant, step, policy.workers, best)
         except (ScheduleBug, BelowOptimumBug):
@@ -121,6 +125,7 @@ def compute_reference(
         )
         if _improves(result, best):
             best = result
+        proven = proven or result.status == "optimal"
     if policy.bounds:
         try:
             sources += _ladder_sources(compiled, instance, variant, policy, len(sources))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import sqlite3
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -195,6 +196,53 @@ def test_a_chain_solver_that_raises_is_stored_as_an_error_source_and_the_chain_g
     row, sources = reference.compute_reference(compiled, "i", Variant(), config.reference)
     assert row.status == "error"  # retried on resume
     assert row.objective == sources[0].objective  # greedy's schedule is kept as a source
+
+
+def _recording_chain(monkeypatch, statuses):
+    """``_chain_solve`` replaced by a recorder returning greedy's schedule with given statuses."""
+    import easdst.bench.reference as reference
+
+    ran: list[str] = []
+
+    def fake(compiled, variant, step, workers, warm):
+        ran.append(step.solver)
+        return replace(warm, solver=step.solver, status=statuses[step.solver], bound=warm.objective)
+
+    monkeypatch.setattr(reference, "_chain_solve", fake)
+    return ran
+
+
+def test_a_chain_step_after_a_proof_and_a_step_sized_for_fewer_tasks_are_skipped(monkeypatch):
+    import easdst.bench.reference as reference
+    from easdst.bench.runner import build_instance
+
+    def policy(*chain):
+        return _chain_config(chain=list(chain)).reference
+
+    compiled = build_instance(_chain_config(chain=[{"solver": "ig"}]).instances[0])
+    ran = _recording_chain(monkeypatch, {"lbbd": "optimal", "cpsat": "feasible", "ig": "feasible"})
+    reference.compute_reference(
+        compiled, "i", Variant(), policy({"solver": "lbbd"}, {"solver": "cpsat"})
+    )
+    assert ran == ["lbbd"]  # nothing can beat a proven optimum
+    ran.clear()
+    small = {"solver": "cpsat", "max_tasks": compiled.n_tasks - 1}
+    reference.compute_reference(compiled, "i", Variant(), policy({"solver": "ig"}, small))
+    assert ran == ["ig"]
+    ran.clear()
+    fits = {"solver": "cpsat", "max_tasks": compiled.n_tasks}
+    reference.compute_reference(compiled, "i", Variant(), policy({"solver": "ig"}, fits))
+    assert ran == ["ig", "cpsat"]
+
+
+def test_max_tasks_enters_the_digest_only_when_set():
+    plain = _chain_config(chain=[{"solver": "ig"}])
+    assert "max_tasks" not in plain.normalised()["reference"]["chain"][0]
+    sized = _chain_config(chain=[{"solver": "ig", "max_tasks": 16}])
+    assert sized.digest() != plain.digest()
+    with pytest.raises(ConfigError) as err:
+        _chain_config(chain=[{"solver": "ig", "max_tasks": 0}])
+    assert "reference.chain[0].max_tasks" in err.value.one_line()
 
 
 # ----------------------------------------------------------------------------- end to end
