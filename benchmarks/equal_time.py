@@ -36,6 +36,11 @@ checks), ``anytime.png``, ``free-sequences.csv``, and ``command.txt``.
 Full protocol (about 7 CPU-hours on one core)::
 
     NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py --out results/equal-time-full --free-check
+
+It need not run in one go: ``runs.csv`` is rewritten after every instance, and the same command
+with ``--resume`` skips the instances already in it (the protocol, recorded in
+``protocol.json``, must be the same); each session's wall time and load are appended to
+``sessions.csv`` and the summary reports their sum.
 """
 
 from __future__ import annotations
@@ -161,14 +166,54 @@ def row_of(case: Case, method: str, budget: tuple[str, float], run: int, res: Re
     }
 
 
+def protocol_of(args: argparse.Namespace) -> dict[str, Any]:
+    """What a resumed run must share with the rows already in ``runs.csv``."""
+    return {
+        "seconds": list(args.seconds),
+        "decodes": list(args.decodes),
+        "runs": args.runs,
+        "seeds": args.seeds,
+        "a_sizes": list(args.a_sizes),
+        "b_sizes": list(args.b_sizes),
+        "validation": not args.no_validation,
+        "cpsat": not args.no_cpsat,
+        "methods": list(args.methods),
+    }
+
+
+def done_rows(args: argparse.Namespace, out: Path) -> list[dict]:
+    """With ``--resume``: the rows of ``runs.csv`` (only whole instances are ever written, so
+    every instance in it is complete); the protocol must be the one that wrote them."""
+    protocol = protocol_of(args)
+    path = out / "protocol.json"
+    runs = out / "runs.csv"
+    if not args.resume or not runs.is_file():
+        path.write_text(json.dumps(protocol, indent=1) + "\n")
+        (out / "sessions.csv").unlink(missing_ok=True)  # a new protocol run starts the log
+        return []
+    if not path.is_file() or json.loads(path.read_text()) != protocol:
+        raise SystemExit(
+            f"--resume: {path} is missing or records another protocol than this command's "
+            "(same --seconds/--decodes/--runs/--seeds/sizes/methods, or a new --out)"
+        )
+    with runs.open() as fh:
+        return list(csv.DictReader(fh))
+
+
 def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
-    rows: list[dict] = []
+    """Every instance in turn; ``runs.csv`` is rewritten after each one (a kill loses at most
+    the instance in progress; ``--resume`` skips the instances already there)."""
+    rows: list[dict] = [dict(r) for r in done_rows(args, out)]
+    done = {r["instance"] for r in rows}
     budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
     all_cases = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
     methods = args.methods
     seeds = spawn_seeds(2026, args.runs)
     t_start = time.perf_counter()
     for ci, case in enumerate(all_cases):
+        if case.name in done:
+            print(f"[{ci + 1}/{len(all_cases)}] {case.name} in runs.csv, skipped", flush=True)
+            continue
         greedy = solve(case.compiled, "greedy")
         rows.append(row_of(case, "greedy", ("seconds", 0.0), 0, greedy))
         for budget in budgets:
@@ -183,10 +228,24 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
                 for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
                     res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
                     rows.append(row_of(case, method, budget, 0, res))
-        _write_csv(out / "runs.csv", rows)
-        done = time.perf_counter() - t_start
-        print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {done / 60:.1f} min", flush=True)
+        _write_csv(out / "runs.csv", [{k: str(v) for k, v in r.items()} for r in rows])
+        took = time.perf_counter() - t_start
+        print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {took / 60:.1f} min", flush=True)
     return rows
+
+
+def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -> float:
+    """Append this session to ``sessions.csv`` and return the total wall time of all of them
+    in minutes (a resumed protocol runs in several sessions)."""
+    path = out / "sessions.csv"
+    new = not path.is_file()
+    with path.open("a", newline="") as fh:
+        w = csv.writer(fh)
+        if new:
+            w.writerow(["started_utc", "minutes", "load_start_end", "rows_after"])
+        w.writerow([started, f"{minutes:.2f}", load, rows])
+    with path.open() as fh:
+        return sum(float(r["minutes"]) for r in csv.DictReader(fh))
 
 
 def free_check(args: argparse.Namespace) -> list[dict]:
@@ -553,6 +612,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--no-cpsat", action="store_true")
     p.add_argument("--free-check", action="store_true", help="also the free-sequence table")
     p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
+    p.add_argument(
+        "--resume", action="store_true", help="skip the instances already in OUT/runs.csv"
+    )
     p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
     p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
     p.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)
@@ -568,6 +630,7 @@ def main(argv: list[str] | None = None) -> None:
         argv if argv is not None else sys.argv[1:]
     )
     load0 = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
     t0 = time.perf_counter()
     if args.tune:
         text = tune(args)
@@ -605,6 +668,10 @@ def main(argv: list[str] | None = None) -> None:
             _write_csv(args.out / "free-sequences.csv", free_check(args))
     wall = (time.perf_counter() - t0) / 60
     load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    if not args.quick:
+        wall = log_session(args.out, started, wall, load, len(rows))
+        if args.resume:
+            load += " (this session; every session's wall time and load: sessions.csv)"
     (args.out / "command.txt").write_text(command + "\n")
     (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load, warm))
     if args.quick:
