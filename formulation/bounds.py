@@ -403,20 +403,32 @@ def bound_ladder(
         ),
     ]
     if lp:
-        from formulation.flow_lp import flow_lp_bound
+        from formulation.flow_lp import flow_lp_bound, split_bounds, splits
 
         seq = (
             "forward arcs (fixed order)"
             if variant.sequence == "fixed"
             else "all arcs, cycles allowed"
         )
-        rungs.append(
-            _timed(
-                "flow-lp",
-                f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load",
-                lambda: flow_lp_bound(compiled, variant, lp_seconds) or None,
+        what = f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load"
+        if splits(compiled, variant):
+            lp_value, lp_s, split_value, split_s = split_bounds(compiled, variant, lp_seconds)
+            rungs.append(Bound("flow-lp", lp_value or None, lp_s, what))
+            rungs.append(
+                Bound(
+                    "flow-split",
+                    split_value or None,
+                    split_s,
+                    "the flow LP branched on each robot charging or not (full charging: a "
+                    "first charge lasts at least (e_max - e0) / rate)",
+                )
             )
-        )
+        else:
+            rungs.append(
+                _timed(
+                    "flow-lp", what, lambda: flow_lp_bound(compiled, variant, lp_seconds) or None
+                )
+            )
     if variant.aware:
         rungs.append(
             _timed(

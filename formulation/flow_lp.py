@@ -34,7 +34,8 @@ from easdst.result import Variant
 
 
 class _Builder:
-    """Columns with costs and bounds, and rows gathered as COO triplets."""
+    """Columns with costs and bounds, and rows gathered as COO triplets; ``integer`` lists the
+    0/1 columns (branched on by :func:`_branch_and_bound`)."""
 
     def __init__(self) -> None:
         self.col_lo: list[np.ndarray] = []
@@ -46,6 +47,8 @@ class _Builder:
         self.vals: list[np.ndarray] = []
         self.row_lo: list[float] = []
         self.row_hi: list[float] = []
+        self.integer: list[int] = []
+        self.root: tuple[float | None, float] = (None, 0.0)
 
     def add_cols(self, n: int, lo: float, hi: np.ndarray | float, cost: float = 0.0) -> np.ndarray:
         idx = np.arange(self.n_cols, self.n_cols + n)
@@ -77,7 +80,8 @@ class _Builder:
         self.row_lo.extend([lo] * k)
         self.row_hi.extend([hi] * k)
 
-    def solve(self, seconds: float | None = None) -> float | None:
+    def model(self, seconds: float | None):
+        """The LP as a ``highspy.Highs`` object (IPM with crossover, one thread, quiet)."""
         import highspy
 
         h = highspy.Highs()
@@ -98,20 +102,118 @@ class _Builder:
         rlo = np.array([-inf if np.isinf(x) else x for x in self.row_lo])
         rhi = np.array([inf if np.isinf(x) else x for x in self.row_hi])
         h.addRows(n_rows, rlo, rhi, len(vals), starts, cols.astype(np.int32), vals)
-        h.run()
-        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
-            return None
-        return float(h.getInfo().objective_function_value)
+        return h
+
+    def solve(self, seconds: float | None = None) -> float | None:
+        """The LP optimum; with binaries (``self.integer``), :func:`_branch_and_bound`'s bound."""
+        import time
+
+        t0 = time.perf_counter()
+        h = self.model(seconds)
+        value = _optimum(h)
+        self.root = (value, time.perf_counter() - t0)  # the LP without the binaries
+        if value is None or not self.integer:
+            return value
+        left = None if seconds is None else seconds - (time.perf_counter() - t0)
+        bound = _branch_and_bound(h, np.array(self.integer, dtype=np.int32), value, left)
+        return None if not np.isfinite(bound) else bound  # every case infeasible: no claim
+
+
+def _optimum(h) -> float | None:
+    import highspy
+
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return float(h.getInfo().objective_function_value)
+
+
+def _branch_and_bound(h, binaries: np.ndarray, root: float, seconds: float | None) -> float:
+    """Best-first branch and bound over the 0/1 columns ``binaries`` of the solved LP ``h``.
+
+    Nodes fix some binaries (column bounds) and re-solve by dual simplex from the last basis.
+    Every schedule satisfies the fixings of some open node or of an integral leaf, so the
+    returned value, the least of the best integral leaf and the open nodes' parent values, is
+    a valid lower bound when the search stops early (time limit) too. Decision: not HiGHS's own
+    MIP solver, which spent 40 of its 85 s in sub-MIP heuristics on B-n6 (the 6 binaries need
+    5 nodes); this loop needs nothing but the LP re-solves.
+    """
+    import heapq
+    import itertools
+    import time
+
+    import highspy
+
+    t0 = time.perf_counter()
+    h.setOptionValue("solver", "simplex")
+    best_leaf = np.inf
+    heap: list[tuple[float, int, dict[int, float]]] = []
+    ties = itertools.count()
+
+    def branch(value: float, fixed: dict[int, float]) -> None:
+        nonlocal best_leaf
+        y = np.asarray(h.getSolution().col_value)[binaries]
+        frac = np.abs(y - np.round(y))
+        if frac.max() < 1e-6:
+            best_leaf = min(best_leaf, value)
+            return
+        k = int(binaries[int(np.argmax(frac))])
+        for v in (0.0, 1.0):
+            heapq.heappush(heap, (value, next(ties), {**fixed, k: v}))
+
+    branch(root, {})
+    while heap:
+        parent, _, fixed = heap[0]
+        if parent >= best_leaf:
+            return best_leaf  # every open node is at least as high
+        left = None if seconds is None else seconds - (time.perf_counter() - t0)
+        if left is not None and left <= 0:
+            return min(best_leaf, parent)
+        heapq.heappop(heap)
+        lo = np.array([fixed.get(int(c), 0.0) for c in binaries])
+        hi = np.array([fixed.get(int(c), 1.0) for c in binaries])
+        h.changeColsBounds(len(binaries), binaries, lo, hi)
+        if left is not None:  # HiGHS's clock runs over all runs of the object
+            h.setOptionValue("time_limit", h.getRunTime() + max(0.1, left))
+        value = _optimum(h)
+        if value is None:
+            if h.getModelStatus() != highspy.HighsModelStatus.kInfeasible:
+                return min(best_leaf, parent)  # time limit or failure: stop, still valid
+            continue  # no schedule with these fixings
+        branch(value, fixed)
+    return best_leaf
+
+
+def first_charge_floor(compiled: CompiledInstance) -> np.ndarray:
+    """Per robot, a lower bound (ds) on the duration of its first charge under
+    ``charging=full``: it charges to ``e_max`` from at most ``e0`` (a compiled instance never
+    has a leg or task with a net energy gain, :class:`CompiledInstance` refuses one, and robots
+    harvest only while driving, SPEC section 2, so the battery never rises above ``e0`` before
+    a charge), at most at the fastest charger's rate."""
+    if compiled.n_chargers == 0:
+        return np.zeros(compiled.n_robots, dtype=np.int64)
+    gap = np.maximum(compiled.e_max - compiled.e0, 0).astype(np.int64)
+    return gap // int(compiled.charge_rate.max())
 
 
 def flow_lp_value(
-    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
+    compiled: CompiledInstance,
+    variant: Variant,
+    seconds: float | None = None,
+    split: bool = False,
+    builder: _Builder | None = None,
 ) -> float | None:
-    """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time."""
+    """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time.
+
+    ``split`` (EA, ``charging=full``): one binary per robot, "charges at least once"; a robot
+    that does not charge gets no charging time, one that does at least
+    :func:`first_charge_floor` of it. Every schedule lies in one of these cases, so the MIP's
+    dual bound (valid at any stop) is a lower bound; it is the LP's without the binaries.
+    """
     m, n_r = compiled.n_tasks, compiled.n_robots
     if m == 0 or n_r == 0:
         return 0.0
-    b = _Builder()
+    b = builder if builder is not None else _Builder()
     T = b.add_cols(1, 0.0, np.inf, 1.0)[0]
     fixed = variant.sequence == "fixed"
     aware = variant.aware and compiled.n_chargers > 0
@@ -130,7 +232,10 @@ def flow_lp_value(
             pj.append(j)
     pa_arr, pj_arr = np.array(pa), np.array(pj)
     n_arc = len(pa_arr)
+    floor = first_charge_floor(compiled)
+    split = split and aware and variant.charging == "full"
     for r in range(n_r):
+        robot_w: list[tuple[int, float]] = []  # (charging-time column, its largest value)
         src = np.where(pa_arr < 0, int(compiled.start_node[r]), drop[np.maximum(pa_arr, 0)])
         dst = pick[pj_arr]
         x = b.add_cols(n_arc, 0.0, 1.0)
@@ -160,6 +265,9 @@ def flow_lp_value(
                         0.0,
                     )
                 ws = np.array([w[o] for o in orders])
+                robot_w += [
+                    (w[o], e_max / rate * int((compiled.order_of == o).sum())) for o in orders
+                ]
                 time_cols += [z, ws]
                 time_vals += [t_z, np.ones(len(ws))]
                 en_cols += [z, ws]
@@ -179,6 +287,8 @@ def flow_lp_value(
                 0.0,
                 0.0,
             )
+        if split and floor[r] > 0:
+            _charge_split(b, robot_w, float(floor[r]))
         starts = np.concatenate([cols[arc < 0] for cols, arc in out_cols])
         b.add_row(starts, np.ones(len(starts)), -np.inf, 1.0)
         tc, tv = np.concatenate(time_cols), np.concatenate(time_vals)
@@ -212,11 +322,51 @@ def flow_lp_value(
     return b.solve(seconds)
 
 
+def _charge_split(b: _Builder, robot_w: list[tuple[int, float]], floor: float) -> None:
+    """The binary ``y`` of one robot: each charging time ``w <= W * y`` (W its largest value),
+    and ``sum(w) >= floor * y``."""
+    y = int(b.add_cols(1, 0.0, 1.0)[0])
+    b.integer.append(y)
+    for col, big in robot_w:
+        b.add_row(np.array([col, y]), np.array([1.0, -big]), -np.inf, 0.0)
+    cols = np.array([c for c, _ in robot_w] + [y])
+    vals = np.append(np.ones(len(robot_w)), -floor)
+    b.add_row(cols, vals, 0.0, np.inf)
+
+
+def splits(compiled: CompiledInstance, variant: Variant) -> bool:
+    """Whether the charge split adds binaries (EA, ``charging=full``, some robot's first
+    charge has a positive floor)."""
+    return (
+        variant.aware
+        and variant.charging == "full"
+        and compiled.n_chargers > 0
+        and bool(first_charge_floor(compiled).max() > 0)
+    )
+
+
+def split_bounds(
+    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
+) -> tuple[int, float, int, float]:
+    """One build and solve for both rungs: (flow LP bound, its seconds, charge-split bound,
+    total seconds); each 0 when nothing was proven in time."""
+    import time
+
+    t0 = time.perf_counter()
+    b = _Builder()
+    value = flow_lp_value(compiled, variant, seconds, split=True, builder=b)
+    root, root_s = b.root
+    return _rounded(root), root_s, _rounded(value), time.perf_counter() - t0
+
+
+def _rounded(value: float | None) -> int:
+    if value is None:
+        return 0
+    return int(np.ceil(value - 1e-6 * max(1.0, abs(value))))
+
+
 def flow_lp_bound(
     compiled: CompiledInstance, variant: Variant, seconds: float | None = None
 ) -> int:
     """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing in ``seconds``)."""
-    value = flow_lp_value(compiled, variant, seconds)
-    if value is None:
-        return 0
-    return int(np.ceil(value - 1e-6 * max(1.0, abs(value))))
+    return _rounded(flow_lp_value(compiled, variant, seconds))

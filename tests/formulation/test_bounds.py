@@ -17,7 +17,7 @@ from formulation.bounds import (
     single_task_bound,
     work_bound,
 )
-from formulation.flow_lp import flow_lp_bound
+from formulation.flow_lp import first_charge_floor, flow_lp_bound, split_bounds, splits
 from tests.formulation.optima_cases import SEEDS, Case, proven_optima, random_case
 
 VARIANTS = [
@@ -89,6 +89,35 @@ def test_flow_lp_is_at_least_the_work_bound_without_energy() -> None:
     ci = synthetic(seed=4, robots=3, tasks=7)
     eu = Variant("fixed", "full", "unaware")
     assert flow_lp_bound(ci, eu) >= work_bound(ci, eu) - 1
+
+
+def _unordered_case() -> Case:
+    return next(c for c in proven_optima() if c.id == "unordered-r3-t7-s8:fixed/full/EA")
+
+
+def test_the_charge_split_rises_far_above_the_flow_lp_where_charges_are_long_and_stays_valid():
+    case = _unordered_case()
+    rungs = {b.name: b.value for b in bound_ladder(case.ci, case.variant)}
+    # measured: flow LP 2853, split 7420, optimum 8486 (a charge costs a robot 40 % of it)
+    assert rungs["flow-lp"] is not None and rungs["flow-split"] is not None
+    assert rungs["flow-lp"] + 1000 < rungs["flow-split"] <= case.optimum
+
+
+def test_a_charge_split_stopped_early_still_gives_at_least_the_lp():
+    case = _unordered_case()
+    lp, _, split, _ = split_bounds(case.ci, case.variant)
+    assert split > lp
+    _, _, early, _ = split_bounds(case.ci, case.variant, seconds=0.0)
+    assert early in (0, lp) or lp <= early <= split  # 0: not even the LP in time
+
+
+def test_the_charge_split_applies_only_to_full_charging_with_a_positive_first_charge():
+    ci = _unordered_case().ci
+    assert first_charge_floor(ci).max() > 0 and splits(ci, Variant("fixed", "full"))
+    assert not splits(ci, Variant("fixed", "partial"))
+    assert not splits(ci, Variant("fixed", "full", "unaware"))
+    full = ci.replace(e0=ci.e_max.copy())  # a full battery: a charge may be as short as a leg
+    assert not splits(full, Variant("fixed", "full"))
 
 
 def test_partition_bound_is_only_offered_for_fixed_sequences() -> None:
