@@ -19,7 +19,8 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
   assignment is solved exactly: per robot its chain of tasks in global order with one optional
   detour before each, the chargers' cumulatives, deadlines and the order sequence (Eq 17). Its
   optimum z gives the no-good ``T >= z`` enforced by the whole assignment (``x = x*``).
-* **Incumbent**: the best of the warm start (``options.warm_start``), the greedy dispatch, and
+* **Incumbent**: the best of the warm start (``options.warm_start``), the greedy dispatch (its
+  assignment re-timed by the DP, and its decoded schedule as it is), and
   large-neighbourhood moves over the assignment (move a task off the latest robot, swap two
   tasks) evaluated by the DP; a schedule is built robot by robot, each DP respecting the
   bookings of the robots before it (SPEC 5 earliest fit), and Eq 17 is repaired by release
@@ -575,12 +576,31 @@ def _start(
         a = np.array(options.warm_start.schedule.assignment(compiled.n_tasks), dtype=np.int64)
         if (a >= 0).all():
             cands.append(a)
-    cands.append(greedy_assignment(compiled, energy_aware=variant.aware))
+    greedy = greedy_assignment(compiled, energy_aware=variant.aware)
+    cands.append(greedy)
     for a in cands:
         got = ev.evaluate(a)
         if got is not None and (best is None or got.makespan < best.makespan):
             best = got
+    dispatch = _greedy_schedule(compiled, variant, greedy)
+    if dispatch is not None and (best is None or dispatch.makespan < best.makespan):
+        best = dispatch
     return best
+
+
+def _greedy_schedule(
+    compiled: CompiledInstance, variant: Variant, assign: np.ndarray
+) -> Evaluated | None:
+    """The greedy dispatch's own decoded schedule as an incumbent: re-timing its assignment by
+    the DP can fail where the decoder succeeds (measured: paper-c N = 6, M = 16 EA, where the
+    DP's bookings and the wait repair miss a deadline and lbbd had no schedule at all)."""
+    from easdst.decoder import to_result
+    from easdst.decoder.plain import decode
+
+    decoded = decode(compiled, assign, energy_aware=variant.aware)
+    if not decoded.feasible:
+        return None
+    return _warm_schedule(compiled, variant, to_result(compiled, decoded, "greedy", variant))
 
 
 def _warm_schedule(
@@ -720,12 +740,15 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     best = _start(compiled, variant, ev, options)
     if best is not None:
         stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
-    root = lower_bound(compiled, variant)
+    # the flow LP gets a share of the time left (uncapped, it took 1.3-1.6 s of a 1 s limit
+    # on the validation case at load 6)
+    root = lower_bound(compiled, variant, LP_SHARE * max(0.0, deadline - time.perf_counter()))
     if LP_MAX_ARCS < arc_count(compiled, variant) <= LP_SOLVE_MAX_ARCS:
         # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
-        root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * limit))
+        left = max(0.0, deadline - time.perf_counter())
+        root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * left))
     use_partition = _flag(options.params, "partition")
     part = partition_bound(compiled, variant) if use_partition and compiled.n_tasks <= 12 else None
     root = max(root, part or 0)
