@@ -30,6 +30,12 @@ Stronger bounds (issue 13), each valid for the variant it is computed for:
   of each task alone is a lower bound on the end of any robot route containing that task, in
   any order; bound ``max_j min_r f'_r({j})`` (the single-task bound with energy and charging).
 * :func:`formulation.flow_lp.flow_lp_bound`: the flow LP on the task graph (its docstring).
+* ``flow-split`` (ladder only; EA, ``charging=full``): the same LP branched on one binary per
+  robot, "charges at least once", a charging robot's first charge lasting at least
+  ``(e_max - e0) / max(charge_rate)`` (:func:`formulation.flow_lp.split_bounds`; best-first
+  branch and bound, valid when stopped early). The plain LP lets a robot buy a little energy
+  for a little charging time; a full charge from 17 % of 20 Wh takes 1,125 s. Measured: B-n6
+  EA 18587 -> 19471, the validation case 13831 -> 14739, a shipped small case 2853 -> 7420.
 * :func:`partition_bound` (``sequence=fixed``): ``min`` over partitions of the tasks of
   ``max_r f_r(S_r)``, f_r the per-robot DP with charger capacity and Eq 17 relaxed (exact for
   ``charging=full`` and EU, the lazy-charging relaxation for ``partial``). It needs f_r on all
