@@ -46,7 +46,13 @@ def bound_cmd(
     lp = time_limit is None or arc_count(compiled, variant) <= 4 * LP_MAX_ARCS * max(
         time_limit, 0.1
     )
-    rungs = bound_ladder(compiled, variant, lp=lp, partition=time_limit is None or time_limit >= 5)
+    rungs = bound_ladder(
+        compiled,
+        variant,
+        lp=lp,
+        partition=time_limit is None or time_limit >= 5,
+        lp_seconds=time_limit,  # also caps the flow split's branch and bound
+    )
     skipped = [] if lp else ["flow-lp"]
     if variant.aware and eu_seconds > 0:
         eu = _variant(sequence, "full", "unaware")
