@@ -58,6 +58,8 @@ RUSH_MAX_TASKS = 16
 #: 18 s without it, measured 2026-12-17 at load 4).
 RUSH_MAX_ROBOTS = 4
 _INF = np.int64(2**62)
+#: A first-charge option: (release, duration, tail, latest end, charger).
+Option = tuple[int, int, int, int, int]
 
 
 @njit(cache=True)
@@ -87,70 +89,140 @@ def _suffix_tables(f: np.ndarray) -> np.ndarray:
 def _rush_value(
     n_opt: np.ndarray, rel: np.ndarray, dur: np.ndarray, tail: np.ndarray, cap: int, stop: int
 ) -> int:
-    """Least max(start + dur + tail) of one interval per row on ``cap`` slots (docstring).
+    """Least max(start + dur + tail) of one interval per row on ``cap`` pooled slots.
 
-    Row i has ``n_opt[i]`` options (columns of rel, dur, tail). Returns ``stop`` as soon as it
-    is clear the value is >= ``stop``.
+    Row i has ``n_opt[i]`` options (columns of rel, dur, tail); no deadlines, one charger
+    (:func:`_rush_bb` with those). Returns ``stop`` as soon as the value is >= ``stop``.
+    """
+    late = np.full(rel.shape, _INF, dtype=np.int64)
+    chg = np.zeros(rel.shape, dtype=np.int64)
+    caps = np.full(1, cap, dtype=np.int64)
+    work = np.zeros(1, dtype=np.int64)
+    return _rush_bb(n_opt, rel, dur, tail, late, chg, caps, stop, -1, work)
+
+
+@njit(cache=True)
+def _rush_bb(
+    n_opt: np.ndarray,
+    rel: np.ndarray,
+    dur: np.ndarray,
+    tail: np.ndarray,
+    late: np.ndarray,
+    chg: np.ndarray,
+    caps: np.ndarray,
+    stop: int,
+    floor: int,
+    work: np.ndarray,
+) -> int:
+    """Least max(start + dur + tail) of one interval per row (module docstring, the rush).
+
+    Option o of row i is an interval released at ``rel[i, o]`` of length ``dur[i, o]`` that
+    must end by ``late[i, o]``, on one of the ``caps[chg[i, o]]`` slots of its charger, followed
+    by ``tail[i, o]``. Returns ``stop`` as soon as the value is clearly >= ``stop`` (and when
+    no schedule meets the deadlines), and some value <= ``floor`` as soon as one is found
+    (the caller's bound is at least ``floor`` anyway). Adds its steps to ``work[0]``.
+
+    Branch and bound over list-scheduling orders: a node is a prefix of (row, option) pairs,
+    each put on the slot of its charger that frees first; a child must not start before its
+    parent (some optimal order has nondecreasing starts: list-scheduling a schedule's
+    start-sorted order starts no interval later, so repeating it from an optimal schedule
+    reaches an order whose list schedule is sorted), and a node is cut when its value, or the
+    least value an unplaced row can still reach, is >= the best found.
     """
     n = len(n_opt)
     if n == 0:
         return 0
-    best = 2**62
-    choice = np.zeros(n, dtype=np.int64)
-    perm = np.arange(n)
-    free = np.zeros(cap, dtype=np.int64)
-    while True:
-        # every order of the n intervals (Heap's algorithm, iterative)
-        c = np.zeros(n, dtype=np.int64)
-        order = perm.copy()
-        i = 0
-        first = True
-        while True:
-            if first:
-                first = False
-            else:
-                while i < n and c[i] >= i:
-                    c[i] = 0
-                    i += 1
-                if i >= n:
-                    break
-                if i % 2 == 0:
-                    order[0], order[i] = order[i], order[0]
-                else:
-                    order[c[i]], order[i] = order[i], order[c[i]]
-                c[i] += 1
-                i = 0
-            free[:] = 0
-            worst = 0
-            for q in range(n):
-                row = order[q]
-                o = choice[row]
-                slot = 0
-                for s in range(1, cap):
-                    if free[s] < free[slot]:
-                        slot = s
-                start = free[slot] if free[slot] > rel[row, o] else rel[row, o]
-                free[slot] = start + dur[row, o]
-                v = free[slot] + tail[row, o]
-                if v > worst:
-                    worst = v
-                if worst >= best:
-                    break
-            if worst < best:
-                best = worst
-                if best <= 0:
-                    return best
-        # next combination of options
-        k = 0
-        while k < n:
-            choice[k] += 1
-            if choice[k] < n_opt[k]:
+    for i in range(n):
+        if n_opt[i] == 0:
+            return stop
+    n_ch = len(caps)
+    lo = np.zeros(n_ch + 1, dtype=np.int64)  # slots lo[c]..lo[c+1]-1 belong to charger c
+    for c in range(n_ch):
+        lo[c + 1] = lo[c] + caps[c]
+    n_slot = lo[n_ch]
+    best = stop
+    free = np.zeros((n + 1, max(n_slot, 1)), dtype=np.int64)  # slot free times per depth
+    worst = np.zeros(n + 1, dtype=np.int64)  # max(end + tail) of the prefix per depth
+    last = np.zeros(n + 1, dtype=np.int64)  # start of the prefix's last interval
+    row_at = np.full(n + 1, -1, dtype=np.int64)  # branch cursor per depth: row, option
+    opt_at = np.zeros(n + 1, dtype=np.int64)
+    placed = np.zeros(n, dtype=np.bool_)
+    first = np.zeros(n_ch, dtype=np.int64)
+    d = 0
+    while d >= 0:
+        work[0] += 1
+        # advance the cursor of depth d to its next (row, option)
+        i, o = row_at[d], opt_at[d] + 1
+        if i < 0:
+            i, o = 0, 0
+        else:
+            placed[i] = False
+            if o >= n_opt[i]:
+                i, o = i + 1, 0
+        while i < n and placed[i]:
+            i += 1
+        if i >= n:
+            row_at[d] = -1
+            d -= 1
+            continue
+        row_at[d], opt_at[d] = i, o
+        c = chg[i, o]
+        if caps[c] == 0:
+            continue
+        slot = lo[c]
+        for s in range(lo[c] + 1, lo[c + 1]):
+            if free[d, s] < free[d, slot]:
+                slot = s
+        start = free[d, slot] if free[d, slot] > rel[i, o] else rel[i, o]
+        if start < last[d]:
+            continue  # nondecreasing starts (docstring)
+        end = start + dur[i, o]
+        if end > late[i, o]:
+            continue
+        value = end + tail[i, o]
+        if value < worst[d]:
+            value = worst[d]
+        if value >= best:
+            continue
+        if d + 1 == n:
+            best = value
+            if best <= floor:
+                return best
+            continue
+        # child state, and the least value every unplaced row can still reach
+        for s in range(n_slot):
+            free[d + 1, s] = free[d, s]
+        free[d + 1, slot] = end
+        for cc in range(n_ch):
+            low = _INF
+            for s in range(lo[cc], lo[cc + 1]):
+                if free[d + 1, s] < low:
+                    low = free[d + 1, s]
+            first[cc] = low if low > start else start
+        placed[i] = True
+        cut = False
+        for j in range(n):
+            if placed[j]:
+                continue
+            reach = best
+            for oo in range(n_opt[j]):
+                cc = chg[j, oo]
+                s0 = first[cc] if first[cc] > rel[j, oo] else rel[j, oo]
+                if s0 + dur[j, oo] > late[j, oo]:
+                    continue
+                v = s0 + dur[j, oo] + tail[j, oo]
+                if v < reach:
+                    reach = v
+            if reach >= best:
+                cut = True
                 break
-            choice[k] = 0
-            k += 1
-        if k == n:
-            break
-    return best if best < stop else stop
+        if cut:
+            continue  # placed[i] is reset when the cursor moves on
+        worst[d + 1] = value
+        last[d + 1] = start
+        row_at[d + 1] = -1
+        d += 1
+    return best
 
 
 @dataclass
@@ -175,7 +247,7 @@ class RushEnumeration:
         self.g = _suffix_tables(self.f)
         self.mono = RobotDP(compiled, variant, monotone=True)
         self.rush = variant.aware and variant.charging == "full" and compiled.n_chargers > 0
-        self._options: dict[tuple[int, int], tuple[list[tuple[int, int, int]], bool]] = {}
+        self._options: dict[tuple[int, int], tuple[list[Option], bool]] = {}
         self._free: dict[tuple[int, int], bool] = {}
         self.stats = {"partitions": 0, "rush_cut": 0}
 
@@ -183,8 +255,9 @@ class RushEnumeration:
         return int(self.g[0, (1 << self.compiled.n_tasks) - 1])
 
     # ------------------------------------------------------------------ first charges
-    def options(self, r: int, mask: int) -> tuple[list[tuple[int, int, int]], bool]:
-        """(release, duration, tail) per first-charge position, and whether none is needed."""
+    def options(self, r: int, mask: int) -> tuple[list[Option], bool]:
+        """(release, duration, tail, latest end, charger) per first-charge position and
+        charger, and whether none is needed."""
         key = (r, mask)
         if key not in self._options:
             tasks = tuple(j for j in range(self.compiled.n_tasks) if mask >> j & 1)
@@ -210,13 +283,13 @@ class RushEnumeration:
             self._free[key] = ok
         return self._free[key]
 
-    def _tail(self, tasks: tuple[int, ...], emax: int) -> int | None:
+    def _tail(self, tasks: tuple[int, ...], node: int, emax: int) -> int | None:
         d = self.mono
         seq = np.asarray(tasks, dtype=np.int64)
         out = np.zeros((len(seq), 4), dtype=np.int64)
         end = _dp(
             seq,
-            int(d.ch_node[0]),
+            node,
             emax,
             emax,
             d.leg_time,
@@ -240,21 +313,32 @@ class RushEnumeration:
         )
         return None if end < 0 else int(end)
 
-    def _first_charge(
-        self, r: int, tasks: tuple[int, ...]
-    ) -> tuple[list[tuple[int, int, int]], bool]:
+    def _late(self, tasks: tuple[int, ...], node: int) -> int:
+        """Latest end of a charge at ``node`` that lets every task after it meet its deadline
+        (closed legs, no further charge: each completion is at least that far from the end)."""
+        d, t, late = self.mono, 0, int(_INF)
+        for j in tasks:
+            t += int(d.leg_time[node, int(d.pick[j])]) + int(d.ttime[j])
+            late = min(late, int(d.due[j]) - t)
+            node = int(d.drop[j])
+        return late
+
+    def _first_charge(self, r: int, tasks: tuple[int, ...]) -> tuple[list[Option], bool]:
         d, compiled = self.mono, self.compiled
-        cn, rate = int(d.ch_node[0]), int(d.ch_rate[0])
         emax = int(compiled.e_max[r])
         t, e, node = 0, int(compiled.e0[r]), int(compiled.start_node[r])
-        options: list[tuple[int, int, int]] = []
+        options: list[Option] = []
         for p, j in enumerate(tasks):
-            e_arr = e - int(d.leg_net[node, cn])
-            if e_arr >= 0:
-                tail = self._tail(tasks[p:], emax)
+            for c in range(compiled.n_chargers):
+                cn, rate = int(compiled.charger_node[c]), int(compiled.charge_rate[c])
+                e_arr = e - int(d.leg_net[node, cn])
+                if e_arr < 0:
+                    continue
+                tail = self._tail(tasks[p:], cn, emax)
                 if tail is not None:
                     dur = max(0, -(-(emax - e_arr) // rate))
-                    options.append((t + int(d.leg_time[node, cn]), dur, tail))
+                    rel = t + int(d.leg_time[node, cn])
+                    options.append((rel, dur, tail, self._late(tasks[p:], cn), c))
             pick = int(d.pick[j])
             e -= int(d.leg_net[node, pick]) + int(d.tnet[j])
             t += int(d.leg_time[node, pick]) + int(d.ttime[j])
@@ -267,9 +351,9 @@ class RushEnumeration:
         """The early-rush bound of the first ``len(masks)`` robots of :attr:`order` (a bound
         for every completion of the partition: more intervals only raise it), capped."""
         charging = [k for k, mask in enumerate(masks) if not self.free(self.order[k], mask)]
-        cap = int(self.compiled.capacity.sum())
-        if len(charging) <= cap:
-            return 0  # each robot alone: already in its DP value f (it charges in its DP)
+        caps = self.compiled.capacity.astype(np.int64)
+        if len(charging) <= int(caps.min()):
+            return 0  # each robot has a free slot at every charger: its DP value f covers it
         rows = []
         for k in charging:
             opts, _ = self.options(self.order[k], masks[k])
@@ -278,10 +362,11 @@ class RushEnumeration:
             rows.append(opts)
         k = max(len(o) for o in rows)
         n_opt = np.array([len(o) for o in rows], dtype=np.int64)
-        arr = np.zeros((3, len(rows), k), dtype=np.int64)
+        arr = np.zeros((5, len(rows), k), dtype=np.int64)
         for i, opts in enumerate(rows):
             arr[:, i, : len(opts)] = np.array(opts, dtype=np.int64).T
-        return int(_rush_value(n_opt, arr[0], arr[1], arr[2], cap, stop))
+        work = np.zeros(1, dtype=np.int64)
+        return int(_rush_bb(n_opt, arr[0], arr[1], arr[2], arr[3], arr[4], caps, stop, -1, work))
 
     # ------------------------------------------------------------------ enumeration
     def candidates(self, upper: int, deadline: float) -> list[Candidate] | None:
@@ -376,16 +461,19 @@ class CompiledRush(RushEnumeration):
                         d.ch_node,
                         d.ch_rate,
                         d.ch_cap,
+                        compiled.charger_node.astype(np.int64),
+                        compiled.charge_rate.astype(np.int64),
                     )
                 )
             else:
-                rows.append((np.zeros(0, np.int64), np.zeros((0, max(m, 1), 3), np.int64)))
+                rows.append((np.zeros(0, np.int64), np.zeros((0, 1, 5), np.int64)))
         width = max(1, max(len(c) for c, _ in rows))
         counts = np.zeros((n_r, width), dtype=np.int64)
-        opts = np.zeros((n_r, width, max(m, 1), 3), dtype=np.int64)
+        depth = max(1, max(o.shape[1] for _, o in rows))
+        opts = np.zeros((n_r, width, depth, 5), dtype=np.int64)
         for k, (c, o) in enumerate(rows):
             counts[k, : len(c)] = c
-            opts[k, : len(c)] = o
+            opts[k, : len(c), : o.shape[1]] = o
         out_masks, out_val, n_out, nodes, complete = _search(
             self.f,
             self.g,
@@ -393,7 +481,7 @@ class CompiledRush(RushEnumeration):
             where,
             counts,
             opts,
-            int(compiled.capacity.sum()),
+            compiled.capacity.astype(np.int64),
             int(upper),
             bool(self.rush),
             max_out,
@@ -414,11 +502,17 @@ class CompiledRush(RushEnumeration):
         return out
 
 
-def _pareto(options: list[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
-    """Drop options no better than another in release, duration and tail."""
-    keep: list[tuple[int, int, int]] = []
+def _dominates(b: Option, a: Option) -> bool:
+    """Option b is no worse than a: the same charger, no later release, no longer charge, no
+    longer tail, no earlier latest end."""
+    return b[4] == a[4] and b[0] <= a[0] and b[1] <= a[1] and b[2] <= a[2] and b[3] >= a[3]
+
+
+def _pareto(options: list[Option]) -> list[Option]:
+    """Drop options another one dominates (the rush value is unchanged)."""
+    keep: list[Option] = []
     for a in options:
-        dominated = any(b != a and all(x <= y for x, y in zip(b, a, strict=True)) for b in options)
+        dominated = any(b != a and _dominates(b, a) for b in options)
         if not dominated and a not in keep:
             keep.append(a)
     return keep
@@ -474,11 +568,17 @@ def _options_rows(
     ch_node: np.ndarray,
     ch_rate: np.ndarray,
     ch_cap: np.ndarray,
+    real_node: np.ndarray,
+    real_rate: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """First-charge options of each mask: (count per mask, options[mask, position, 3])."""
-    cn, rate = ch_node[0], ch_rate[0]
+    """First-charge options of each mask, as :meth:`RushEnumeration._first_charge`: (count
+    per mask, options[mask, k, 5] = release, duration, tail, latest end, charger).
+
+    ``ch_*`` are the relaxed DP's (virtual) charger for the charges after the first one,
+    ``real_*`` the chargers where the first one is made."""
+    n_ch = len(real_node)
     counts = np.zeros(len(masks), dtype=np.int64)
-    opts = np.zeros((len(masks), m, 3), dtype=np.int64)
+    opts = np.zeros((len(masks), max(m * n_ch, 1), 5), dtype=np.int64)
     empty = np.zeros(0, dtype=np.int64)
     ptr = np.zeros(len(ch_node) + 1, dtype=np.int64)
     seq = np.empty(m, dtype=np.int64)
@@ -492,8 +592,11 @@ def _options_rows(
         t, e, node, n = 0, e0, start, 0
         for p in range(n_seq):
             j = seq[p]
-            e_arr = e - ln[node, cn]
-            if e_arr >= 0:
+            for c in range(n_ch):
+                cn, rate = real_node[c], real_rate[c]
+                e_arr = e - ln[node, cn]
+                if e_arr < 0:
+                    continue
                 tail = _dp(
                     seq[p:n_seq].copy(),
                     cn,
@@ -518,20 +621,55 @@ def _options_rows(
                     _NO_LIMIT,
                     out[: n_seq - p],
                 )
-                if tail >= 0:
-                    dur = (emax - e_arr + rate - 1) // rate
-                    opts[q, n, 0] = t + lt[node, cn]
-                    opts[q, n, 1] = dur if dur > 0 else 0
-                    opts[q, n, 2] = tail
-                    n += 1
+                if tail < 0:
+                    continue
+                dur = (emax - e_arr + rate - 1) // rate
+                late, tt, at = _INF, 0, cn
+                for pp in range(p, n_seq):
+                    jj = seq[pp]
+                    tt += lt[at, pick[jj]] + ttime[jj]
+                    if due[jj] - tt < late:
+                        late = due[jj] - tt
+                    at = drop[jj]
+                opts[q, n, 0] = t + lt[node, cn]
+                opts[q, n, 1] = dur if dur > 0 else 0
+                opts[q, n, 2] = tail
+                opts[q, n, 3] = late
+                opts[q, n, 4] = c
+                n += 1
             pk = pick[j]
             e -= ln[node, pk] + tnet[j]
             t += lt[node, pk] + ttime[j]
             if e < reserve[j] or t > due[j]:
                 break
             node = drop[j]
-        counts[q] = n
+        counts[q] = _pareto_rows(opts[q], n)
     return counts, opts
+
+
+@njit(cache=True)
+def _pareto_rows(rows: np.ndarray, n: int) -> int:
+    """Keep the first ``n`` rows (an :data:`Option` each) that no other row dominates, in
+    place (ties: the first copy); returns how many (as :func:`_pareto`: the same rush value)."""
+    keep = np.ones(n, dtype=np.bool_)
+    for a in range(n):
+        for b in range(n):
+            if b == a or not keep[b] or rows[b, 4] != rows[a, 4]:
+                continue
+            le = rows[b, 0] <= rows[a, 0] and rows[b, 1] <= rows[a, 1] and rows[b, 2] <= rows[a, 2]
+            le = le and rows[b, 3] >= rows[a, 3]
+            eq = rows[b, 0] == rows[a, 0] and rows[b, 1] == rows[a, 1] and rows[b, 2] == rows[a, 2]
+            eq = eq and rows[b, 3] == rows[a, 3]
+            if le and (not eq or b < a):
+                keep[a] = False
+                break
+    k = 0
+    for a in range(n):
+        if keep[a]:
+            for f in range(5):
+                rows[k, f] = rows[a, f]
+            k += 1
+    return k
 
 
 @njit(cache=True)
@@ -542,21 +680,22 @@ def _partial_rush(
     where: np.ndarray,
     counts: np.ndarray,
     opts: np.ndarray,
-    cap: int,
+    caps: np.ndarray,
     stop: int,
+    floor: int,
+    work: np.ndarray,
 ) -> int:
-    """Early-rush bound of robots 0..level (search order), capped at ``stop``."""
+    """Early-rush bound of robots 0..level (search order), capped at ``stop``, exact above
+    ``floor`` (:func:`_rush_bb`); adds the branch-and-bound steps to ``work[0]``."""
     n_c = 0
     for k in range(level + 1):
         if not free[k, masks[k]]:
             n_c += 1
-    if n_c <= cap:
+    if n_c <= caps.min():
         return 0
     kmax = opts.shape[2]
     n_opt = np.zeros(n_c, dtype=np.int64)
-    rel = np.zeros((n_c, kmax), dtype=np.int64)
-    dur = np.zeros((n_c, kmax), dtype=np.int64)
-    tail = np.zeros((n_c, kmax), dtype=np.int64)
+    arr = np.zeros((5, n_c, kmax), dtype=np.int64)
     i = 0
     for k in range(level + 1):
         if free[k, masks[k]]:
@@ -566,11 +705,10 @@ def _partial_rush(
             return stop
         n_opt[i] = counts[k, w]
         for o in range(counts[k, w]):
-            rel[i, o] = opts[k, w, o, 0]
-            dur[i, o] = opts[k, w, o, 1]
-            tail[i, o] = opts[k, w, o, 2]
+            for f in range(5):
+                arr[f, i, o] = opts[k, w, o, f]
         i += 1
-    return _rush_value(n_opt, rel, dur, tail, cap, stop)
+    return _rush_bb(n_opt, arr[0], arr[1], arr[2], arr[3], arr[4], caps, stop, floor, work)
 
 
 @njit(cache=True)
@@ -581,7 +719,7 @@ def _search(
     where: np.ndarray,
     counts: np.ndarray,
     opts: np.ndarray,
-    cap: int,
+    caps: np.ndarray,
     upper: int,
     use_rush: bool,
     max_out: int,
@@ -589,15 +727,33 @@ def _search(
 ) -> tuple[np.ndarray, np.ndarray, int, int, bool]:
     """Depth-first search of the partitions below ``upper`` (see :meth:`candidates`).
 
+    A level's sets are the submasks of the tasks left, or, when that is the longer list, the
+    robot's sets with ``f < upper`` that fit in them. ``nodes`` counts sets tried plus the
+    steps of the rush branch and bound, so ``max_nodes`` bounds the work.
     Returns (masks per candidate, bound per candidate, count, nodes visited, complete).
     """
     n_r, n_sub = f.shape
     out_masks = np.zeros((max_out, n_r), dtype=np.int64)
     out_val = np.zeros(max_out, dtype=np.int64)
     n_out = 0
+    # per robot, its sets below upper (CSR)
+    ptr = np.zeros(n_r + 1, dtype=np.int64)
+    for k in range(n_r):
+        ptr[k + 1] = ptr[k] + np.sum(f[k] < upper)
+    sets = np.zeros(ptr[n_r] + 1, dtype=np.int64)
+    for k in range(n_r):
+        q = ptr[k]
+        for mask in range(n_sub):
+            if f[k, mask] < upper:
+                sets[q] = mask
+                q += 1
+    work = np.zeros(1, dtype=np.int64)
     rest = np.zeros(n_r + 1, dtype=np.int64)
     high = np.zeros(n_r + 1, dtype=np.int64)
+    rushv = np.zeros(n_r + 1, dtype=np.int64)  # rush value of the robots above (a floor)
     cur = np.zeros(n_r, dtype=np.int64)
+    pos = np.zeros(n_r, dtype=np.int64)
+    listed = np.zeros(n_r, dtype=np.bool_)
     first = np.zeros(n_r, dtype=np.bool_)
     masks = np.zeros(n_r, dtype=np.int64)
     rest[0] = n_sub - 1
@@ -606,42 +762,75 @@ def _search(
     nodes = 0
     while level >= 0:
         nodes += 1
-        if nodes > max_nodes:
-            return out_masks, out_val, n_out, nodes, False
+        if nodes + work[0] > max_nodes:
+            return out_masks, out_val, n_out, nodes + work[0], False
         if level == n_r - 1:
             s = rest[level]
             v = max(high[level], f[level, s])
             if v < upper:
                 masks[level] = s
-                if use_rush:
-                    rv = _partial_rush(level, masks, free, where, counts, opts, cap, upper)
+                if use_rush and not free[level, s]:
+                    floor = max(v, rushv[level])
+                    rv = _partial_rush(
+                        level, masks, free, where, counts, opts, caps, upper, floor, work
+                    )
                     v = max(v, rv)
+                else:
+                    v = max(v, rushv[level])
                 if v < upper:
                     if n_out >= max_out:
-                        return out_masks, out_val, n_out, nodes, False
+                        return out_masks, out_val, n_out, nodes + work[0], False
                     out_masks[n_out] = masks
                     out_val[n_out] = v
                     n_out += 1
             level -= 1
             continue
         if first[level]:
-            s = rest[level]
             first[level] = False
-        elif cur[level] == 0:
+            n_bits = 0
+            r = rest[level]
+            while r:
+                r &= r - 1
+                n_bits += 1
+            listed[level] = (1 << n_bits) > ptr[level + 1] - ptr[level]
+            pos[level] = ptr[level]
+            s = -1 if listed[level] else rest[level]
+        elif not listed[level] and cur[level] == 0:
             level -= 1
             continue
-        else:
+        elif not listed[level]:
             s = (cur[level] - 1) & rest[level]
-        cur[level] = s
+        else:
+            s = -1
+        if listed[level]:
+            while pos[level] < ptr[level + 1]:
+                t = sets[pos[level]]
+                pos[level] += 1
+                nodes += 1
+                if t & ~rest[level] == 0:
+                    s = t
+                    break
+            if s < 0:
+                level -= 1
+                continue
+        else:
+            cur[level] = s
         a = f[level, s]
         if a >= upper or g[level + 1, rest[level] ^ s] >= upper:
             continue
         masks[level] = s
         charges = use_rush and not free[level, s]
-        if charges and _partial_rush(level, masks, free, where, counts, opts, cap, upper) >= upper:
-            continue
+        rv = rushv[level]
+        if charges:
+            floor = max(high[level], a, rv)
+            rv = max(
+                rv, _partial_rush(level, masks, free, where, counts, opts, caps, upper, floor, work)
+            )
+            if rv >= upper:
+                continue
+        rushv[level + 1] = rv
         rest[level + 1] = rest[level] ^ s
         high[level + 1] = max(high[level], a)
         first[level + 1] = True
         level += 1
-    return out_masks, out_val, n_out, nodes, True
+    return out_masks, out_val, n_out, nodes + work[0], True

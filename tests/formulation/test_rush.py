@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 from easdst.compiled import synthetic
 from easdst.result import Variant
 from easdst.solvers import solve
-from formulation.rush import CompiledRush, RushEnumeration, _rush_value
+from formulation.rush import CompiledRush, RushEnumeration, _rush_bb, _rush_value
 from tests.formulation.optima_cases import SEEDS, Case, proven_optima, random_case
 
 FIXED = [c for c in proven_optima() if c.variant.sequence == "fixed" and c.ci.n_tasks <= 12]
@@ -69,3 +70,48 @@ def test_rush_raises_the_bound_when_robots_queue_for_one_slot() -> None:
     assert cands is not None and cands
     # measured: partition bound 959, rush 1007 = the optimum
     assert en.partition_bound() < cands[0].value <= res.objective
+
+
+def _brute_rush(n_opt, rel, dur, tail, late, chg, caps):  # type: ignore[no-untyped-def]
+    """Every option choice and every order, list-scheduled on each charger's slots."""
+    best = 1 << 62
+    n = len(n_opt)
+    for choice in itertools.product(*[range(k) for k in n_opt]):
+        for order in itertools.permutations(range(n)):
+            free = [[0] * int(c) for c in caps]
+            worst = 0
+            for i in order:
+                o, c = choice[i], int(chg[i, choice[i]])
+                if not free[c]:
+                    worst = 1 << 62
+                    break
+                s = min(range(len(free[c])), key=lambda q: free[c][q])
+                free[c][s] = max(free[c][s], int(rel[i, o])) + int(dur[i, o])
+                if free[c][s] > late[i, o]:
+                    worst = 1 << 62
+                    break
+                worst = max(worst, free[c][s] + int(tail[i, o]))
+            best = min(best, worst)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_rush_branch_and_bound_equals_every_order_list_scheduled(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    work = np.zeros(1, dtype=np.int64)
+    for _ in range(100):
+        n, n_ch, k = int(rng.integers(1, 5)), int(rng.integers(1, 3)), 3
+        caps = rng.integers(0 if n_ch > 1 else 1, 3, n_ch).astype(np.int64)
+        n_opt = rng.integers(1, k + 1, n).astype(np.int64)
+        rel, dur = rng.integers(0, 20, (n, k)), rng.integers(0, 15, (n, k))
+        tail, late = rng.integers(0, 20, (n, k)), rng.integers(10, 60, (n, k))
+        chg = rng.integers(0, n_ch, (n, k))
+        want = _brute_rush(n_opt, rel, dur, tail, late, chg, caps)
+        stop = int(rng.integers(want - 5, want + 10)) if want < 1 << 40 else 1 << 40
+        got = _rush_bb(n_opt, rel, dur, tail, late, chg, caps, stop, -1, work)
+        assert got == min(want, stop)
+        # with a floor: some schedule value <= floor, or the exact value above it
+        floor = int(rng.integers(0, 60))
+        got = _rush_bb(n_opt, rel, dur, tail, late, chg, caps, 1 << 40, floor, work)
+        want = min(want, 1 << 40)
+        assert (want <= got <= floor) if want <= floor else got == want
