@@ -113,6 +113,14 @@ RUSH_LNS_SHARE = 0.1
 #: budget: Numba cannot read the clock; measured 1.7e7/s on one thread at load 5, so the
 #: budget holds at a third of that speed).
 RUSH_NODES_PER_S = 5_000_000
+#: The early rush's targets rise by this fraction of the root gap per stage
+#: (:func:`_rush_phase`; the search grows steeply with the target, so the last stage costs
+#: most: measured at paper-c N = 6, M = 16, load 8: 0.3 s at 4574, 2.4 s at 4840, 58 s at 5000).
+RUSH_STAGES = 16
+#: A stage's node budget uses the rate the previous stage measured, times this margin (and
+#: never less than :data:`RUSH_NODES_PER_S`): the rate varies with the target (measured
+#: 7-17 M nodes/s on one thread at load 8) and Numba cannot read the clock.
+RUSH_RATE_MARGIN = 0.6
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -819,26 +827,67 @@ def _rush_phase(
     stats: dict[str, Any],
     t0: float,
 ) -> tuple[int, Evaluated]:
-    """Every partition below the incumbent with its early-rush bound, then each one solved
-    exactly in bound order (:mod:`formulation.rush`).
+    """Every partition below a target with its early-rush bound, then each one solved exactly
+    in bound order (:mod:`formulation.rush`); the target rises in stages to the incumbent.
 
-    The bound is valid at every step: an assignment below the incumbent is a candidate, and a
-    candidate is either refuted (its exact subproblem has nothing below the incumbent), or
-    left with the larger of its rush bound and its subproblem's bound; the least of those and
-    of the next unprocessed candidate's bound bounds the optimum.
+    A stage with target T lists every partition whose bound is below T (the search grows
+    steeply with T, so the targets climb from the bound: measured at paper-c N = 6, M = 16,
+    seed 0, the listing below the incumbent 5146 took 194 s and 1.8e9 nodes, below 5000 58 s,
+    and no partition had a bound below 4965 against a root bound of 4441). The bound is valid at every step: an assignment below T is a
+    candidate, and a candidate is either refuted (its exact subproblem has nothing below the
+    incumbent), or left with the larger of its rush bound and its subproblem's bound; the
+    least of those, of T and of the incumbent bounds the optimum. A stage that leaves a
+    candidate undecided ends the phase (the bound cannot pass it).
     """
     from formulation.rush import CompiledRush
 
     t1 = time.perf_counter()
     en = CompiledRush(compiled, variant)
     bound = max(bound, en.partition_bound())
-    left = max(0.0, deadline - SAFETY_S - time.perf_counter())
-    cands = en.search(best.makespan, max_nodes=int(RUSH_NODES_PER_S * left))
-    info: dict[str, Any] = {"enumerate_s": round(time.perf_counter() - t1, 2), **en.stats}
+    info: dict[str, Any] = {"tables_s": round(time.perf_counter() - t1, 2), "stages": []}
     stats["rush"] = info
-    if cands is None:
-        return bound, best
-    info["candidates"] = len(cands)
+    step = max(1, (best.makespan - bound) // RUSH_STAGES)
+    rate = float(RUSH_NODES_PER_S)
+    while bound < best.makespan:
+        left = deadline - SAFETY_S - time.perf_counter()
+        if left <= 0.05:
+            break
+        target = min(best.makespan, bound + step)
+        t2 = time.perf_counter()
+        cands = en.search(target, max_nodes=int(rate * left))
+        took = time.perf_counter() - t2
+        if took > 0.5:
+            rate = max(RUSH_NODES_PER_S, RUSH_RATE_MARGIN * en.stats.get("nodes", 0) / took)
+        stage: dict[str, Any] = {
+            "target": target,
+            "search_s": round(took, 2),
+            "nodes": en.stats.get("nodes", 0),
+        }
+        info["stages"].append(stage)
+        if cands is None:
+            break
+        stage["candidates"] = len(cands)
+        low, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
+        best = low[1]
+        stage["decided"] = decided
+        bound = max(bound, min(low[0], target, best.makespan))
+        stage["bound"] = bound
+        if low[0] < target:
+            break  # an undecided candidate (or the clock) holds the bound here
+    info["bound"] = bound
+    return min(bound, best.makespan), best
+
+
+def _refute(
+    compiled: CompiledInstance,
+    variant: Variant,
+    cands: list[Any],
+    best: Evaluated,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[tuple[int, Evaluated], int]:
+    """Solve the candidates in bound order; ((least bound left open, incumbent), decided)."""
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
     while k < len(cands):
@@ -862,9 +911,7 @@ def _rush_phase(
             open_low.append(max(cand.value, sub_bound))
         k += 1
     low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
-    info["decided"], info["undecided"] = k - len(open_low), len(open_low)
-    info["bound"] = low
-    return max(bound, min(low, best.makespan)), best
+    return (low, best), k - len(open_low)
 
 
 def _loop(

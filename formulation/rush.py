@@ -56,7 +56,7 @@ RUSH_MAX_TASKS = 16
 #: node costs up to N! list schedules and the node budget, measured at N = 4, does not hold
 #: above: a paper-c instance with N = 6, M = 16 ran 87 s on a 20 s limit with the rush and
 #: 18 s without it, measured 2026-12-17 at load 4).
-RUSH_MAX_ROBOTS = 4
+RUSH_MAX_ROBOTS = 6
 _INF = np.int64(2**62)
 #: A first-charge option: (release, duration, tail, latest end, charger).
 Option = tuple[int, int, int, int, int]
