@@ -109,18 +109,14 @@ MASTER_MAX_TASKS = 24
 COLGEN_MAX_TASKS = 50
 #: With the early-rush enumeration (:mod:`formulation.rush`): the LNS share before it.
 RUSH_LNS_SHARE = 0.1
-#: Search nodes per second of time left that the compiled enumeration may visit (a node
-#: budget: Numba cannot read the clock; measured 1.7e7/s on one thread at load 5, so the
-#: budget holds at a third of that speed).
-RUSH_NODES_PER_S = 5_000_000
+#: Search nodes per second of time left that the compiled enumeration may visit: a safety
+#: net above any measured speed (1.7e7/s on one thread at load 5); the time limit itself is
+#: kept by the search's own clock checks (:func:`formulation.rush._search`).
+RUSH_NODES_PER_S = 50_000_000
 #: The early rush's targets rise by this fraction of the root gap per stage
 #: (:func:`_rush_phase`; the search grows steeply with the target, so the last stage costs
 #: most: measured at paper-c N = 6, M = 16, load 8: 0.3 s at 4574, 2.4 s at 4840, 58 s at 5000).
 RUSH_STAGES = 16
-#: A stage's node budget uses the rate the previous stage measured, times this margin (and
-#: never less than :data:`RUSH_NODES_PER_S`): the rate varies with the target (measured
-#: 7-17 M nodes/s on one thread at load 8) and Numba cannot read the clock.
-RUSH_RATE_MARGIN = 0.6
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -847,17 +843,14 @@ def _rush_phase(
     info: dict[str, Any] = {"tables_s": round(time.perf_counter() - t1, 2), "stages": []}
     stats["rush"] = info
     step = max(1, (best.makespan - bound) // RUSH_STAGES)
-    rate = float(RUSH_NODES_PER_S)
     while bound < best.makespan:
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
         target = min(best.makespan, bound + step)
         t2 = time.perf_counter()
-        cands = en.search(target, max_nodes=int(rate * left))
+        cands = en.search(target, max_nodes=int(RUSH_NODES_PER_S * left), deadline=t2 + left)
         took = time.perf_counter() - t2
-        if took > 0.5:
-            rate = max(RUSH_NODES_PER_S, RUSH_RATE_MARGIN * en.stats.get("nodes", 0) / took)
         stage: dict[str, Any] = {
             "target": target,
             "search_s": round(took, 2),

@@ -42,7 +42,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.charging_dp import _NO_LIMIT, MODE_FULL, RobotDP, _dp
@@ -58,6 +58,8 @@ RUSH_MAX_TASKS = 16
 #: 18 s without it, measured 2026-12-17 at load 4).
 RUSH_MAX_ROBOTS = 6
 _INF = np.int64(2**62)
+#: The compiled search reads the clock every this many nodes (about 10-100 ms).
+_CLOCK_EVERY = 1 << 20
 #: A first-charge option: (release, duration, tail, latest end, charger).
 Option = tuple[int, int, int, int, int]
 
@@ -419,8 +421,11 @@ class RushEnumeration:
 class CompiledRush(RushEnumeration):
     """The same enumeration as :meth:`RushEnumeration.candidates`, compiled (Numba)."""
 
-    def search(self, upper: int, max_nodes: int, max_out: int = 200_000) -> list[Candidate] | None:
-        """Every partition with bound < ``upper``, sorted (None: ``max_nodes`` exhausted)."""
+    def search(
+        self, upper: int, max_nodes: int, max_out: int = 200_000, deadline: float = float("inf")
+    ) -> list[Candidate] | None:
+        """Every partition with bound < ``upper``, sorted (None: ``max_nodes`` exhausted, or
+        ``time.perf_counter()`` passed ``deadline``)."""
         compiled, d = self.compiled, self.mono
         n_r, m = compiled.n_robots, compiled.n_tasks
         free = np.zeros((n_r, 1 << m), dtype=np.bool_)
@@ -486,6 +491,7 @@ class CompiledRush(RushEnumeration):
             bool(self.rush),
             max_out,
             max_nodes,
+            float(deadline),
         )
         self.stats["partitions"] = int(n_out)
         self.stats["nodes"] = int(nodes)
@@ -724,12 +730,16 @@ def _search(
     use_rush: bool,
     max_out: int,
     max_nodes: int,
+    deadline: float,
 ) -> tuple[np.ndarray, np.ndarray, int, int, bool]:
     """Depth-first search of the partitions below ``upper`` (see :meth:`candidates`).
 
     A level's sets are the submasks of the tasks left, or, when that is the longer list, the
     robot's sets with ``f < upper`` that fit in them. ``nodes`` counts sets tried plus the
-    steps of the rush branch and bound, so ``max_nodes`` bounds the work.
+    steps of the rush branch and bound, so ``max_nodes`` bounds the work; the clock
+    (``time.perf_counter``, read in object mode every :data:`_CLOCK_EVERY` nodes) is checked
+    against ``deadline`` as well: a node budget alone did not hold under load (measured: a
+    stage ran at 1.7 M nodes/s after its predecessor's 6.1 M/s, load 9).
     Returns (masks per candidate, bound per candidate, count, nodes visited, complete).
     """
     n_r, n_sub = f.shape
@@ -760,10 +770,17 @@ def _search(
     first[0] = True
     level = 0
     nodes = 0
+    next_clock = _CLOCK_EVERY
     while level >= 0:
         nodes += 1
         if nodes + work[0] > max_nodes:
             return out_masks, out_val, n_out, nodes + work[0], False
+        if nodes + work[0] > next_clock:
+            next_clock = nodes + work[0] + _CLOCK_EVERY
+            with objmode(now="float64"):
+                now = time.perf_counter()
+            if now > deadline:
+                return out_masks, out_val, n_out, nodes + work[0], False
         if level == n_r - 1:
             s = rest[level]
             v = max(high[level], f[level, s])

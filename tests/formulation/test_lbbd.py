@@ -90,3 +90,18 @@ def test_lbbd_takes_its_parameters_as_strings_from_the_command_line() -> None:
     params = {"partition": "false", "rush": "false", "warm_ig": "0"}
     res = solve(ci, "lbbd", Variant("fixed", "full"), time_limit=5, params=params)
     assert res.status == "optimal" and res.stats["warm_ig"]["seconds"] == 0.0
+
+
+def test_lbbd_proves_the_cpsat_optimum_with_six_robots_by_the_early_rush() -> None:
+    from easdst.compile import compile_instance
+    from easdst.generate import generate
+
+    # paper-c N = 6 (above the old rush limit of 4): CP-SAT proves 3785 in about 5 s
+    ci = compile_instance(generate("paper-c", robots=6, tasks=7, seed=1))
+    variant = Variant("fixed", "full")
+    opt = solve(ci, "cpsat", variant, time_limit=60)
+    assert opt.status == "optimal"
+    res = solve(ci, "lbbd", variant, time_limit=30)
+    assert res.status == "optimal" and res.objective == opt.objective == res.bound
+    assert res.stats["rush"]["stages"], "the early rush ran"
+    assert res.schedule is not None and verify(res.schedule, ci, variant).ok

@@ -115,3 +115,25 @@ def test_rush_branch_and_bound_equals_every_order_list_scheduled(seed: int) -> N
         got = _rush_bb(n_opt, rel, dur, tail, late, chg, caps, 1 << 40, floor, work)
         want = min(want, 1 << 40)
         assert (want <= got <= floor) if want <= floor else got == want
+
+
+def _paper_c(robots: int, tasks: int, seed: int) -> Case:
+    from easdst.compile import compile_instance
+    from easdst.generate import generate
+
+    ci = compile_instance(generate("paper-c", robots=robots, tasks=tasks, seed=seed))
+    variant = Variant("fixed", "full")
+    res = solve(ci, "cpsat", variant, time_limit=60)
+    assert res.status == "optimal" and res.objective is not None
+    return Case(f"paper-c-n{robots}-m{tasks}-s{seed}", ci, variant, int(res.objective))
+
+
+def test_rush_keeps_the_optimal_assignment_with_six_robots_on_two_chargers() -> None:
+    # paper-c: 6 robots that all must charge, 2 chargers of capacity 2 (CP-SAT: 2-3 s)
+    case = _paper_c(6, 6, 1)
+    _check(case)
+    en = CompiledRush(case.ci, case.variant)
+    cands = en.search(case.optimum + 1, 10**9)
+    assert cands is not None and cands
+    # measured: partition bound 3344; the rush (per charger) reaches the optimum 3449
+    assert en.partition_bound() < cands[0].value <= case.optimum
