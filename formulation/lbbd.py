@@ -28,11 +28,14 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
   when M <= 12) and, for ``charging=full`` and EU, the bisection column-generation bound of
   :mod:`formulation.colgen` (routes priced by the DP over the acyclic task graph).
 * **Early rush** (small instances whose fleet must charge, ``charging=full``, M <=
-  ``RUSH_MAX_TASKS``): instead of the master, :mod:`formulation.rush` lists every partition
-  below the incumbent with a bound that adds the chargers' capacity for the robots' first
-  charges, and each candidate, in bound order, is solved exactly by the subproblem; the
-  incumbent falls as they are solved, and when the next candidate's bound reaches it, it is
-  optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16, results/exact/).
+  ``RUSH_MAX_TASKS``, N <= ``RUSH_MAX_ROBOTS``): instead of the master, :mod:`formulation.rush`
+  lists every partition below a target with a bound that adds the chargers' capacity for the
+  robots' first charges, and each candidate, in bound order, is solved exactly by the
+  subproblem; the incumbent falls as they are solved, and when the next candidate's bound
+  reaches it, it is optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16,
+  results/exact/). The target is the incumbent when that listing finishes in a share of the
+  time, else it climbs in stages from the bound (:func:`_rush_phase`), and every stage that
+  decides its candidates raises the bound to its target.
 * **Warm start**: the warm start's own schedule is kept as an incumbent (when it reads back
   into robot plans that verify), besides its assignment re-timed by the DP; the registry
   chains ``ig -> lbbd`` with ``--param warm_ig=SECONDS`` (:mod:`easdst.solvers`: this layer may
@@ -117,6 +120,12 @@ RUSH_NODES_PER_S = 50_000_000
 #: (:func:`_rush_phase`; the search grows steeply with the target, so the last stage costs
 #: most: measured at paper-c N = 6, M = 16, load 8: 0.3 s at 4574, 2.4 s at 4840, 58 s at 5000).
 RUSH_STAGES = 16
+#: Before the stages, one search at the incumbent gets this share of the time left, with at
+#: most this many robots: it completes in 4-6 s at the N = 4 frontier, M = 16 (load 5),
+#: where the stages would repeat work; at paper-c N = 6, M = 16 it was cut at 15-16 s on all
+#: five seeds (load 7-9), time the stages need.
+RUSH_DIRECT_SHARE = 0.15
+RUSH_DIRECT_MAX_ROBOTS = 4
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -833,7 +842,9 @@ def _rush_phase(
     candidate, and a candidate is either refuted (its exact subproblem has nothing below the
     incumbent), or left with the larger of its rush bound and its subproblem's bound; the
     least of those, of T and of the incumbent bounds the optimum. A stage that leaves a
-    candidate undecided ends the phase (the bound cannot pass it).
+    candidate undecided ends the phase (the bound cannot pass it). The first stage tries the
+    incumbent itself with :data:`RUSH_DIRECT_SHARE` of the time (enough at N = 4; skipped
+    above :data:`RUSH_DIRECT_MAX_ROBOTS`).
     """
     from formulation.rush import CompiledRush
 
@@ -843,11 +854,14 @@ def _rush_phase(
     info: dict[str, Any] = {"tables_s": round(time.perf_counter() - t1, 2), "stages": []}
     stats["rush"] = info
     step = max(1, (best.makespan - bound) // RUSH_STAGES)
+    direct = compiled.n_robots <= RUSH_DIRECT_MAX_ROBOTS  # first: the incumbent itself
     while bound < best.makespan:
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
-        target = min(best.makespan, bound + step)
+        target = best.makespan if direct else min(best.makespan, bound + step)
+        if direct:
+            left *= RUSH_DIRECT_SHARE
         t2 = time.perf_counter()
         cands = en.search(target, max_nodes=int(RUSH_NODES_PER_S * left), deadline=t2 + left)
         took = time.perf_counter() - t2
@@ -857,6 +871,10 @@ def _rush_phase(
             "nodes": en.stats.get("nodes", 0),
         }
         info["stages"].append(stage)
+        if cands is None and direct:
+            direct = False
+            continue
+        direct = False
         if cands is None:
             break
         stage["candidates"] = len(cands)

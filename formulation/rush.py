@@ -9,24 +9,36 @@ left (suffix tables of the DP partition bound), and gives each a lower bound
     max( max_r f_r(S_r), rush(S) ),
 
 where ``rush`` is the **early-rush relaxation** of the chargers: a robot whose set cannot be
-driven without charging makes its *first* charge before some position p of S_r; driving
-S_r[0..p-1] directly it reaches a charger no earlier than ``rel_p`` with at most ``E_p`` mJ,
-so (``charging=full``) that charge lasts at least ``d_p = ceil((e_max - E_p) / max rate)``, and
-then it needs at least ``tail_p`` (the relaxed DP of S_r[p..] from a charger with a full
-battery). The first charges of the robots share ``sum(capacity)`` slots (chargers pooled):
-``rush(S)`` is the least ``max_i(start_i + d_i + tail_i)`` over the options of each robot and
-the non-preemptive schedules of these intervals on that many identical slots with release
-times. It is computed exactly by list scheduling every order of the intervals (each order
-puts an interval on the slot that frees first): for identical slots and a regular objective,
-sorting any schedule by start time and list-scheduling that order starts no interval later,
-so the minimum over orders is the optimum. Any schedule of makespan T contains such
-intervals (its real first charges are at least as long), so the value is a valid bound for the
-partition.
+driven without charging makes its *first* charge at some charger c before some position p of
+S_r; driving S_r[0..p-1] directly (closed legs) it reaches c no earlier than ``rel`` with at
+most ``E`` mJ, so (``charging=full``) that charge lasts at least
+``dur = ceil((e_max - E) / rate_c)``, and then it needs at least ``tail`` (the relaxed DP of
+S_r[p..] from c with a full battery) and must end the charge by ``late`` (each later task's
+deadline minus the direct drive from c to its end). The first charges occupy the
+``capacity[c]`` slots of their charger: ``rush(S)`` is the least ``max_i(start_i + dur_i +
+tail_i)`` over the options (p, c) of each robot and the non-preemptive schedules of these
+intervals on the chargers' identical slots with release times and latest ends. For identical
+slots and a regular objective, sorting any schedule by start time and list-scheduling that
+order (each interval on the slot of its charger that frees first) starts no interval later;
+repeating this from an optimal schedule ends at an order whose list schedule starts in
+nondecreasing order. :func:`_rush_bb` is a branch and bound over such orders (a child never
+starts before its parent; a node is cut by its value or by the least value an unplaced robot
+can still reach), exact, and tested against every order of every option on small rows. Any
+schedule of makespan T contains such intervals (its real first charges are at least as
+long), so the value is a valid bound for the partition.
+
+History: until 2026-12-17 the rush pooled the chargers (``sum(capacity)`` slots at the
+nearest charger), had no latest ends, and tried every order of every option combination
+(N! products per node), which limited it to N <= 4. Measured on paper-c N = 6, M = 16,
+seed 0 (the study's best assignment): pooled 5100, per charger with latest ends 5203, its
+lbbd schedule 5312.
 
 :class:`RushEnumeration` is the plain-Python reference (tests compare against it);
-:class:`CompiledRush` runs the same search in Numba under a node budget and is what
-:mod:`formulation.lbbd` uses (measured at the N = 4 frontier, load 5: M = 12 in 0.2 s,
-M = 14 in 0.8 s, M = 16 in 4-6 s and 75 M nodes, against 12-48 s in Python).
+:class:`CompiledRush` runs the same search in Numba under a node budget and a clock read in
+object mode, and is what :mod:`formulation.lbbd` uses (measured at the N = 4 frontier, load
+5: M = 12 in 0.2 s, M = 14 in 0.8 s, M = 16 in 4-6 s and 75 M nodes, against 12-48 s in
+Python; paper-c N = 6, M = 16, seed 0, load 5-8: 58 s below 5000, 194 s and 1.8e9 nodes
+below 5146).
 
 Decision (measured at the N = 4 frontier, M = 12, load 7-10): a CP-SAT master over the
 enumerated routes with the same rush intervals on a cumulative did not decide ``T = 7629`` in
@@ -52,10 +64,9 @@ from easdst.result import Variant
 #: Measured at the N = 4 frontier, load 5-6: M = 16 enumerates in 6 s; at M = 18 the tables
 #: and first-charge options alone overran a 60 s limit by 19 s (not node-budgeted).
 RUSH_MAX_TASKS = 16
-#: And this many robots (the rush tries every order of the charging robots' intervals, so a
-#: node costs up to N! list schedules and the node budget, measured at N = 4, does not hold
-#: above: a paper-c instance with N = 6, M = 16 ran 87 s on a 20 s limit with the rush and
-#: 18 s without it, measured 2026-12-17 at load 4).
+#: And this many robots (the issue's Scenario C sizes; the 2^M tables grow with N, and the
+#: old every-order rush ran 87 s on a 20 s limit at N = 6, M = 16 before the branch and bound
+#: and the clock checks, measured 2026-12-17 at load 4).
 RUSH_MAX_ROBOTS = 6
 _INF = np.int64(2**62)
 #: The compiled search reads the clock every this many nodes (about 10-100 ms).

@@ -92,6 +92,7 @@ def test_lbbd_takes_its_parameters_as_strings_from_the_command_line() -> None:
     assert res.status == "optimal" and res.stats["warm_ig"]["seconds"] == 0.0
 
 
+@pytest.mark.slow  # about 10 s: CP-SAT's proof, then lbbd's
 def test_lbbd_proves_the_cpsat_optimum_with_six_robots_by_the_early_rush() -> None:
     from easdst.compile import compile_instance
     from easdst.generate import generate
