@@ -29,11 +29,14 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
   when M <= 12) and, for ``charging=full`` and EU, the bisection column-generation bound of
   :mod:`formulation.colgen` (routes priced by the DP over the acyclic task graph).
 * **Early rush** (small instances whose fleet must charge, ``charging=full``, M <=
-  ``RUSH_MAX_TASKS``): instead of the master, :mod:`formulation.rush` lists every partition
-  below the incumbent with a bound that adds the chargers' capacity for the robots' first
-  charges, and each candidate, in bound order, is solved exactly by the subproblem; the
-  incumbent falls as they are solved, and when the next candidate's bound reaches it, it is
-  optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16, results/exact/).
+  ``RUSH_MAX_TASKS``, N <= ``RUSH_MAX_ROBOTS``): instead of the master, :mod:`formulation.rush`
+  lists every partition below a target with a bound that adds the chargers' capacity for the
+  robots' first charges, and each candidate, in bound order, is solved exactly by the
+  subproblem; the incumbent falls as they are solved, and when the next candidate's bound
+  reaches it, it is optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16,
+  results/exact/). The target is the incumbent when that listing finishes in a share of the
+  time, else it climbs in stages from the bound (:func:`_rush_phase`), and every stage that
+  decides its candidates raises the bound to its target.
 * **Warm start**: the warm start's own schedule is kept as an incumbent (when it reads back
   into robot plans that verify), besides its assignment re-timed by the DP; the registry
   chains ``ig -> lbbd`` with ``--param warm_ig=SECONDS`` (:mod:`easdst.solvers`: this layer may
@@ -110,10 +113,20 @@ MASTER_MAX_TASKS = 24
 COLGEN_MAX_TASKS = 50
 #: With the early-rush enumeration (:mod:`formulation.rush`): the LNS share before it.
 RUSH_LNS_SHARE = 0.1
-#: Search nodes per second of time left that the compiled enumeration may visit (a node
-#: budget: Numba cannot read the clock; measured 1.7e7/s on one thread at load 5, so the
-#: budget holds at a third of that speed).
-RUSH_NODES_PER_S = 5_000_000
+#: Search nodes per second of time left that the compiled enumeration may visit: a safety
+#: net above any measured speed (1.7e7/s on one thread at load 5); the time limit itself is
+#: kept by the search's own clock checks (:func:`formulation.rush._search`).
+RUSH_NODES_PER_S = 50_000_000
+#: The early rush's targets rise by this fraction of the root gap per stage
+#: (:func:`_rush_phase`; the search grows steeply with the target, so the last stage costs
+#: most: measured at paper-c N = 6, M = 16, load 8: 0.3 s at 4574, 2.4 s at 4840, 58 s at 5000).
+RUSH_STAGES = 16
+#: Before the stages, one search at the incumbent gets this share of the time left, with at
+#: most this many robots: it completes in 4-6 s at the N = 4 frontier, M = 16 (load 5),
+#: where the stages would repeat work; at paper-c N = 6, M = 16 it was cut at 15-16 s on all
+#: five seeds (load 7-9), time the stages need.
+RUSH_DIRECT_SHARE = 0.15
+RUSH_DIRECT_MAX_ROBOTS = 4
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -842,26 +855,73 @@ def _rush_phase(
     stats: dict[str, Any],
     t0: float,
 ) -> tuple[int, Evaluated]:
-    """Every partition below the incumbent with its early-rush bound, then each one solved
-    exactly in bound order (:mod:`formulation.rush`).
+    """Every partition below a target with its early-rush bound, then each one solved exactly
+    in bound order (:mod:`formulation.rush`); the target rises in stages to the incumbent.
 
-    The bound is valid at every step: an assignment below the incumbent is a candidate, and a
-    candidate is either refuted (its exact subproblem has nothing below the incumbent), or
-    left with the larger of its rush bound and its subproblem's bound; the least of those and
-    of the next unprocessed candidate's bound bounds the optimum.
+    A stage with target T lists every partition whose bound is below T (the search grows
+    steeply with T, so the targets climb from the bound: measured at paper-c N = 6, M = 16,
+    seed 0, the listing below the incumbent 5146 took 194 s and 1.8e9 nodes, below 5000 58 s,
+    and no partition had a bound below 4965 against a root bound of 4441). The bound is valid at every step: an assignment below T is a
+    candidate, and a candidate is either refuted (its exact subproblem has nothing below the
+    incumbent), or left with the larger of its rush bound and its subproblem's bound; the
+    least of those, of T and of the incumbent bounds the optimum. A stage that leaves a
+    candidate undecided ends the phase (the bound cannot pass it). The first stage tries the
+    incumbent itself with :data:`RUSH_DIRECT_SHARE` of the time (enough at N = 4; skipped
+    above :data:`RUSH_DIRECT_MAX_ROBOTS`).
     """
     from formulation.rush import CompiledRush
 
     t1 = time.perf_counter()
     en = CompiledRush(compiled, variant)
     bound = max(bound, en.partition_bound())
-    left = max(0.0, deadline - SAFETY_S - time.perf_counter())
-    cands = en.search(best.makespan, max_nodes=int(RUSH_NODES_PER_S * left))
-    info: dict[str, Any] = {"enumerate_s": round(time.perf_counter() - t1, 2), **en.stats}
+    info: dict[str, Any] = {"tables_s": round(time.perf_counter() - t1, 2), "stages": []}
     stats["rush"] = info
-    if cands is None:
-        return bound, best
-    info["candidates"] = len(cands)
+    step = max(1, (best.makespan - bound) // RUSH_STAGES)
+    direct = compiled.n_robots <= RUSH_DIRECT_MAX_ROBOTS  # first: the incumbent itself
+    while bound < best.makespan:
+        left = deadline - SAFETY_S - time.perf_counter()
+        if left <= 0.05:
+            break
+        target = best.makespan if direct else min(best.makespan, bound + step)
+        if direct:
+            left *= RUSH_DIRECT_SHARE
+        t2 = time.perf_counter()
+        cands = en.search(target, max_nodes=int(RUSH_NODES_PER_S * left), deadline=t2 + left)
+        took = time.perf_counter() - t2
+        stage: dict[str, Any] = {
+            "target": target,
+            "search_s": round(took, 2),
+            "nodes": en.stats.get("nodes", 0),
+        }
+        info["stages"].append(stage)
+        if cands is None and direct:
+            direct = False
+            continue
+        direct = False
+        if cands is None:
+            break
+        stage["candidates"] = len(cands)
+        low, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
+        best = low[1]
+        stage["decided"] = decided
+        bound = max(bound, min(low[0], target, best.makespan))
+        stage["bound"] = bound
+        if low[0] < target:
+            break  # an undecided candidate (or the clock) holds the bound here
+    info["bound"] = bound
+    return min(bound, best.makespan), best
+
+
+def _refute(
+    compiled: CompiledInstance,
+    variant: Variant,
+    cands: list[Any],
+    best: Evaluated,
+    deadline: float,
+    stats: dict[str, Any],
+    t0: float,
+) -> tuple[tuple[int, Evaluated], int]:
+    """Solve the candidates in bound order; ((least bound left open, incumbent), decided)."""
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
     while k < len(cands):
@@ -885,9 +945,7 @@ def _rush_phase(
             open_low.append(max(cand.value, sub_bound))
         k += 1
     low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
-    info["decided"], info["undecided"] = k - len(open_low), len(open_low)
-    info["bound"] = low
-    return max(bound, min(low, best.makespan)), best
+    return (low, best), k - len(open_low)
 
 
 def _loop(
