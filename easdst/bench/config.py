@@ -149,13 +149,21 @@ class ChainStep:
     """One solver of the reference chain: a registry solver, its wall-clock budget and params.
 
     ``max_tasks`` runs the step only on instances with at most that many tasks (e.g. a long
-    CP-SAT proof attempt where it can prove; ``None``: every instance).
+    CP-SAT proof attempt where it can prove; ``None``: every instance). ``name`` is the
+    source's name in the store (default: the solver), so one solver may appear twice, e.g. a
+    short run everywhere and a long one on small instances.
     """
 
     solver: str
     time_limit: float | None = 10.0
     params: dict[str, Any] = field(default_factory=dict)
     max_tasks: int | None = None
+    name: str | None = None
+
+    @property
+    def key(self) -> str:
+        """The source's name: ``name`` if given, else the solver."""
+        return self.name or self.solver
 
     def applies(self, n_tasks: int) -> bool:
         """Whether this step runs on an instance with ``n_tasks`` tasks."""
@@ -203,7 +211,7 @@ class ReferencePolicy:
     @property
     def label(self) -> str:
         """The ``refs.solver`` text: the single solver's name, or the chain joined by ``>``."""
-        names = [s.solver for s in self.steps()] + (["bounds"] if self.bounds else [])
+        names = [s.key for s in self.steps()] + (["bounds"] if self.bounds else [])
         return ">".join(names) or "none"
 
     def normalised(self) -> dict[str, Any]:
@@ -214,8 +222,9 @@ class ReferencePolicy:
         if not self.chain:
             del data["chain"]
         for step in data.get("chain", []):
-            if step["max_tasks"] is None:
-                del step["max_tasks"]
+            for key in ("max_tasks", "name"):
+                if step[key] is None:
+                    del step[key]
         if not self.bounds:
             del data["bounds"], data["bounds_time_limit"]
         return data
@@ -405,6 +414,7 @@ class ChainBlock(_Block):
     time_limit: Seconds = 10.0
     params: dict[str, Any] = Field(default_factory=dict)
     max_tasks: Count | None = None
+    name: str | None = None
 
 
 class ReferenceBlock(_Block):
@@ -700,16 +710,17 @@ def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
     for i, block in enumerate(blocks):
         where = f"reference.chain[{i}]"
         _checked_solver(block.solver, dict(block.params), file, where)
-        if block.solver in [s.solver for s in out]:
-            raise ConfigError(
-                f"solver {block.solver!r} appears twice in the chain",
-                file=file,
-                field=f"{where}.solver",
-                fix="list each solver once (give it the larger budget)",
-            )
-        out.append(
-            ChainStep(block.solver, block.time_limit, dict(block.params), block.max_tasks)
+        step = ChainStep(
+            block.solver, block.time_limit, dict(block.params), block.max_tasks, block.name
         )
+        if step.key in [s.key for s in out]:
+            raise ConfigError(
+                f"source {step.key!r} appears twice in the chain",
+                file=file,
+                field=f"{where}.name" if block.name else f"{where}.solver",
+                fix='give the second one its own name = "..." (or list the solver once)',
+            )
+        out.append(step)
     return tuple(out)
 
 

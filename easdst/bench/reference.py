@@ -117,12 +117,10 @@ def compute_reference(
         except (ScheduleBug, BelowOptimumBug):
             raise
         except Exception as exc:  # noqa: BLE001 - stored; the rest of the chain still runs
-            sources.append(_error_source(instance, label, step.solver, len(sources), exc))
+            sources.append(_error_source(instance, label, step.key, len(sources), exc))
             sources[-1].params = dict(step.params)
             continue
-        sources.append(
-            _solver_source(instance, label, step.solver, len(sources), result, step.params)
-        )
+        sources.append(_solver_source(instance, label, step.key, len(sources), result, step.params))
         if _improves(result, best):
             best = result
         proven = proven or result.status == "optimal"

@@ -136,6 +136,10 @@ def test_every_committed_config_still_has_the_digest_its_store_recorded(store):
     [
         ({"solver": "cpsat", "chain": [{"solver": "ig"}]}, "reference.solver"),
         ({"chain": [{"solver": "ig"}, {"solver": "ig"}]}, "reference.chain[1].solver"),
+        (
+            {"chain": [{"solver": "ig", "name": "x"}, {"solver": "lbbd", "name": "x"}]},
+            "reference.chain[1].name",
+        ),
         ({"chain": [{"solver": "nope"}]}, "reference.chain[0].solver"),
         ({"chain": [{"solver": "ig", "params": {"bogus": 1}}]}, "reference.chain[0].params.bogus"),
         ({"chain": [{"solver": "ig", "time_limit": -1}]}, "reference.chain[0].time_limit"),
@@ -233,6 +237,21 @@ def test_a_chain_step_after_a_proof_and_a_step_sized_for_fewer_tasks_are_skipped
     fits = {"solver": "cpsat", "max_tasks": compiled.n_tasks}
     reference.compute_reference(compiled, "i", Variant(), policy({"solver": "ig"}, fits))
     assert ran == ["ig", "cpsat"]
+
+
+def test_one_solver_may_run_twice_under_two_names_and_each_is_its_own_source(monkeypatch):
+    import easdst.bench.reference as reference
+    from easdst.bench.runner import build_instance
+
+    chain = [{"solver": "lbbd"}, {"solver": "lbbd", "name": "lbbd-long", "time_limit": 60.0}]
+    config = _chain_config(chain=chain)
+    assert config.reference.label == "lbbd>lbbd-long"
+    ran = _recording_chain(monkeypatch, {"lbbd": "feasible"})
+    compiled = build_instance(config.instances[0])
+    _, sources = reference.compute_reference(compiled, "i", Variant(), config.reference)
+    assert ran == ["lbbd", "lbbd"]
+    assert [s.source for s in sources if s.kind == "solver"][-2:] == ["lbbd", "lbbd-long"]
+    assert "name" not in _chain_config(chain=chain[:1]).normalised()["reference"]["chain"][0]
 
 
 def test_max_tasks_enters_the_digest_only_when_set():
