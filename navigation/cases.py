@@ -18,6 +18,10 @@ Decisions, where the source leaves a gap:
 - **Table 14** (the grid sizes run with the base cases' budgets, before the grid parameter test
   of Table 15 chose Table 16's) are the ``t14-*`` scenarios: the grid layouts with the 10x10
   budgets of Tables 6-9.
+- **Table 15, PPO** (the "Total Timesteps" column): ``t15-<grid>-t<T>`` is the grid
+  scenario with PPO budget ``T`` and Table 16's max steps per episode (the study varied only
+  the timesteps for PPO); the budget Table 16 chose is the grid scenario itself
+  (:func:`table15_ppo_name`), so Table 17's PPO runs are also that row of Table 15.
 - **Energy-aware variants** (issue 18): ``energy-<name>`` is scenario ``<name>`` with a battery
   (:data:`ENERGY_BATTERY`: 12 units, 8 at the start, 1 per step) and the energy objective
   (:class:`navigation.scenario.EnergyReward` defaults). With 8 units a robot reaches a goal up
@@ -251,9 +255,49 @@ def table15_scenarios() -> dict[str, Scenario]:
     return out
 
 
+#: The source's Table 15: the grid parameter test's PPO budgets ("Total Timesteps").
+TABLE15_PPO = {
+    (5, 1): (10_000, 20_000, 50_000),
+    (5, 2): (20_000, 50_000),
+    (20, 1): (20_000, 50_000, 100_000),
+    (20, 2): (50_000, 100_000),
+}
+
+
+def table15_ppo_name(size: int, robots: int, timesteps: int) -> str:
+    """The scenario of Table 15's PPO budget ``timesteps`` on the ``size`` grid.
+
+    The budget Table 16 chose is the grid scenario itself (``grid5-r1``: the runs of Table 17
+    serve both tables); any other is ``t15-grid5-r1-t10000``, the same scenario with that
+    PPO budget (the max steps of an episode stay Table 16's).
+    """
+    base = base_case(robots, size)
+    if timesteps == base.train.ppo_timesteps:
+        return base.name
+    return f"t15-{base.name}-t{timesteps}"
+
+
+def table15_ppo_scenarios() -> dict[str, Scenario]:
+    """The grid layouts with every PPO budget of Table 15 but Table 16's (see above)."""
+    out = {}
+    for (size, robots), budgets in TABLE15_PPO.items():
+        sc = base_case(robots, size)
+        for t in budgets:
+            name = table15_ppo_name(size, robots, t)
+            if name != sc.name:
+                train = replace(sc.train, ppo_timesteps=t)
+                out[name] = replace(sc, name=name, train=train)
+    return out
+
+
 def all_scenarios() -> dict[str, Scenario]:
-    """Every named scenario: Table 10, Table 14, three robots, and their energy variants."""
-    study = {**table10_scenarios(), **table14_scenarios(), **table15_scenarios()}
+    """Every named scenario: Tables 10, 14, 15, three robots, and their energy variants."""
+    study = {
+        **table10_scenarios(),
+        **table14_scenarios(),
+        **table15_scenarios(),
+        **table15_ppo_scenarios(),
+    }
     three = three_robot_case()
     out = {**study, three.name: three}
     for sc in [*table10_scenarios().values(), three]:
@@ -266,7 +310,7 @@ def all_scenarios() -> dict[str, Scenario]:
 FAMILY_TABLE = {
     "base": "Table 11 (multi-robot)",
     "t14": "Table 14 (grid size, base-case budgets)",
-    "t15": "Table 15 (grid parameter test, Q-learning)",
+    "t15": "Table 15 (grid parameter test, Q-learning and PPO)",
     "grid": "Table 17 (grid size, Table 16 budgets)",
     "lights": "Table 18 (light sources)",
     "weight": "Table 19 (reward weight)",

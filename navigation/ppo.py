@@ -9,12 +9,19 @@ are truncated at the scenario's ``max_steps`` (the study never truncated). In ev
 policy's per-robot action probabilities (deterministic mode: the most likely action first)
 give the ranking that the next-best-on-collision rule of :mod:`navigation.evaluate` needs.
 
+Speed-up that changes nothing PPO computes: torch's distribution argument checks are off
+while a model learns (:func:`_no_arg_validation`; they only raise on invalid parameters and
+cost 5-8 % of the training time); ``test_ppo_training_is_unchanged_without_arg_validation``
+checks that the trained weights are bit-identical.
+
 This module is the only one that imports torch or stable_baselines3, and only inside its
 functions, so the core package works without the extra.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +41,19 @@ def _require_sb3():
             fix='pip install -e ".[rl]"',
         ) from exc
     return stable_baselines3
+
+
+@contextmanager
+def _no_arg_validation() -> Iterator[None]:
+    """Turn torch's distribution argument validation off, and back to what it was after."""
+    from torch.distributions import Distribution
+
+    before = Distribution._validate_args
+    Distribution.set_default_validate_args(False)
+    try:
+        yield
+    finally:
+        Distribution.set_default_validate_args(before)
 
 
 def train_ppo(
@@ -59,7 +79,8 @@ def train_ppo(
     # SB3's default rollout is 2048 steps; a smaller budget (tests) gets a rollout of its size
     n_steps = min(2048, max(64, timesteps))
     model = sb3.PPO("MultiInputPolicy", env, verbose=0, seed=seed, device="cpu", n_steps=n_steps)
-    model.learn(total_timesteps=timesteps)
+    with _no_arg_validation():
+        model.learn(total_timesteps=timesteps)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         model.save(str(path))

@@ -81,3 +81,24 @@ def test_numba_trainer_gives_the_pure_python_trainers_q_tables_bit_for_bit(name,
     slow = train_qlearning_reference(sc, use_eh, seed=3, episodes=150)
     assert all(np.array_equal(a.q, b.q) for a, b in zip(fast, slow, strict=True))
     assert any(a.q.any() for a in fast)
+
+
+@pytest.mark.rl
+def test_ppo_training_is_unchanged_without_arg_validation(monkeypatch):
+    pytest.importorskip("stable_baselines3", reason="PPO needs the rl extra")
+    import contextlib
+
+    import torch
+    from torch.distributions import Distribution
+
+    import navigation.ppo as ppo
+
+    sc = get_scenario("grid5-r2")
+    before = Distribution._validate_args
+    fast = ppo.train_ppo(sc, True, timesteps=192, seed=5)  # 3 rollouts of 64 steps
+    assert Distribution._validate_args == before  # the switch is put back after learning
+    monkeypatch.setattr(ppo, "_no_arg_validation", contextlib.nullcontext)
+    checked = ppo.train_ppo(sc, True, timesteps=192, seed=5)
+    a, b = fast.policy.state_dict(), checked.policy.state_dict()
+    assert a.keys() == b.keys()
+    assert all(torch.equal(a[k], b[k]) for k in a)

@@ -71,6 +71,39 @@ def test_the_plan_runs_every_study_row_with_the_promised_seeds():
     assert replace(plan, ppo_seeds=2) != plan
 
 
+def test_the_plan_trains_10_ppo_seeds_on_every_ppo_row_and_every_table15_ppo_budget():
+    from navigation.cases import TABLE15_PPO, all_scenarios, table15_ppo_name
+
+    tasks = table_tasks(TablePlan())
+    ppo: dict[tuple[str, bool], list[dict]] = {}
+    for t in tasks:
+        if t["method"] == "ppo":
+            ppo.setdefault((t["scenario"], t["use_eh"]), []).append(t)
+    assert all(sorted(t["seed"] for t in ts) == list(range(10)) for ts in ppo.values())
+    study = {(name, eh) for _, name, method, eh in SOURCE if method == "ppo"}
+    extras = {(n, True) for n in ("energy-base1", "energy-base2", "energy-grid5-r1")}
+    extras |= {("energy-grid5-r2", True), ("energy-r3-grid5", True)}
+    extras |= {("r3-grid5", False), ("r3-grid5", True)}
+    t15 = set()
+    for (size, robots), budgets in TABLE15_PPO.items():
+        for budget in budgets:
+            name = table15_ppo_name(size, robots, budget)
+            assert all_scenarios()[name].train.ppo_timesteps == budget
+            for eh in (False, True):
+                t15.add((name, eh))
+                (first, *_) = ppo[(name, eh)]
+                assert first["ppo_timesteps"] == max(2048, budget // 10)
+    assert len(t15) == 2 * 10  # 10 budgets of Table 15's PPO column, with and without EH
+    assert set(ppo) == study | extras | t15
+    # Table 16's budgets are Table 17's rows, planned once; the other budgets have no
+    # exact run of their own (the optimum does not depend on the budget)
+    assert table15_ppo_name(5, 1, 20_000) == "grid5-r1"
+    assert table15_ppo_name(20, 2, 50_000) == "t15-grid20-r2-t50000"
+    keys = [(t["scenario"], t["method"], t["use_eh"], t["seed"]) for t in tasks]
+    assert len(keys) == len(set(keys))
+    assert not [t for t in tasks if t["method"] == "exact" and t["scenario"].startswith("t15")]
+
+
 def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
     from navigation.tables import write_tables
 
