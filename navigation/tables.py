@@ -15,13 +15,12 @@ length and the average harvest (Table 18: also the reward), and a verdict:
     in the study's files (:data:`navigation.source_tables.CANDIDATE_EH`) and name the pairs
     that bring the study's value inside our spread;
   - *20x20 layout assumed* on the 20x20 rows (the study does not publish that layout);
-  - *reduced PPO budget* on PPO rows (fewer seeds and timesteps than the study, see the
-    README);
+  - *a tenth of the study's PPO timesteps* on PPO rows (see the README);
   - otherwise *not explained*.
 
-Table 12-13 times, the Table 15 parameter test (Q-learning) with the selection rule of the
-study (no failure, no anomaly, no shorter EH path, then the largest trade-off) against Table
-16, the energy-aware reward (optimum, learners, detours) and the three-robot reference come
+Table 12-13 times, the Table 15 parameter test (Q-learning, then PPO: the study prints no
+results for it, so ours only) with the selection rule of the study (no failure, no anomaly, no
+shorter EH path, then the largest trade-off) against Table 16, the energy-aware reward (optimum, learners, detours) and the three-robot reference come
 after.
 """
 
@@ -32,7 +31,7 @@ import statistics
 from collections import defaultdict
 from dataclasses import replace
 
-from navigation.cases import TABLE15_Q, family_of, get_scenario
+from navigation.cases import TABLE15_PPO, TABLE15_Q, family_of, get_scenario, table15_ppo_name
 from navigation.evaluate import ratio_results
 from navigation.source_tables import (
     CANDIDATE_EH,
@@ -156,7 +155,7 @@ def _reasons(
     if sc.size == 20:
         reasons.append("20x20 layout assumed")
     if method == "ppo":
-        reasons.append("reduced PPO budget")
+        reasons.append("a tenth of the study's PPO timesteps")
     if not reasons:
         reasons.append("not explained")
     return "; ".join(reasons)
@@ -271,14 +270,7 @@ def _ratio_lines(table: int, rows: list[dict]) -> list[str]:
             pair = [runs.get((name, method, eh), []) for eh in (False, True)]
             if not all(pair):
                 continue
-            mean = [
-                {
-                    "avg_eh": statistics.fmean([r["avg_eh"] for r in p]),
-                    "avg_path_length": statistics.fmean([r["avg_path_length"] for r in p]),
-                }
-                for p in pair
-            ]
-            r = ratio_results(mean[0], mean[1])
+            r = ratio_results(seed_means(pair[0]), seed_means(pair[1]))
             out.append(
                 f"- {name} {method}: anomaly {r['anomaly']}, EH {_fmt(r['eh_ratio'], 1)} %, "
                 f"path {_fmt(r['path_ratio'], 1)} %, trade-off {_fmt(r['trade_off'], 1)} %"
@@ -313,23 +305,58 @@ def times_table(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def seed_means(runs: list[dict]) -> dict[str, float]:
+    """Mean path and harvest over the seeds with at least one success (as in the tables)."""
+    good = [r for r in runs if r["successes"]] or runs
+    return {k: statistics.fmean([r[k] for r in good]) for k in ("avg_eh", "avg_path_length")}
+
+
+def selection(pair: list[list[dict]]) -> dict:
+    """Table 15's selection rule on the (no EH, EH) runs of one budget, from our seed means.
+
+    ``kept`` when no seed fails from any start, the EH run harvests more than the no-EH run
+    (no anomaly) and the EH path is not shorter; the study then takes the largest trade-off.
+    """
+    fails = [sum(r["failures"] for r in p) for p in pair]
+    mean = [seed_means(p) for p in pair]
+    ratio = ratio_results(mean[0], mean[1])
+    kept = (
+        sum(fails) == 0
+        and not ratio["anomaly"]
+        and mean[1]["avg_path_length"] >= mean[0]["avg_path_length"]
+    )
+    return {"fails": fails, "mean": mean, "ratio": ratio, "kept": kept}
+
+
+def _best(best: tuple | None, sel: dict, budget: tuple) -> tuple | None:
+    if sel["kept"] and (best is None or sel["ratio"]["trade_off"] > best[0]):
+        return (sel["ratio"]["trade_off"], *budget)
+    return best
+
+
+_RULE = (
+    "The study's rule: drop combinations with a failure, an anomaly (EH harvest <= no-EH "
+    "harvest) or an EH path shorter than the no-EH path; then take the largest trade-off "
+    "(EH ratio / path ratio), here from our means over seeds (path and harvest over the "
+    "seeds with a success; failures summed over seeds)."
+)
+
+
 def table15(rows: list[dict]) -> list[str]:
     """Table 15's Q-learning grid, the study's selection rule, and Table 16's choice."""
     runs = group_runs(rows)
     lines = [
         "## Tables 15-16: the grid parameter test (Q-learning)",
         "",
-        "Every (episodes, max steps) pair of Table 15, with and without EH, over our seeds. The "
-        "study's rule: drop combinations with a failure, an anomaly (EH harvest <= no-EH "
-        "harvest) or an EH path shorter than the no-EH path; then take the largest trade-off "
-        "(EH ratio / path ratio). PPO's half of Table 15 was not rerun (budget, see README).",
+        "Every (episodes, max steps) pair of Table 15, with and without EH, over our seeds. "
+        + _RULE,
         "",
         "| Grid | Robots | Episodes | Max steps | Seeds | Failures (no EH / EH) | Path no EH | Path EH | EH no EH | EH with EH | Trade-off % | Kept |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     chosen: dict[tuple[int, int], tuple[float, int, int] | None] = {}
     for (size, robots), (episodes, steps) in TABLE15_Q.items():
-        best: tuple[float, int, int] | None = None
+        best: tuple | None = None
         for e in episodes:
             for m in steps:
                 base = "grid5" if size == 5 else "grid20"
@@ -337,23 +364,13 @@ def table15(rows: list[dict]) -> list[str]:
                 pair = [runs.get((name, "qlearning", eh), []) for eh in (False, True)]
                 if not all(pair):
                     continue
-                fails = [sum(r["failures"] for r in p) for p in pair]
-                mean = [
-                    {k: statistics.fmean([r[k] for r in p]) for k in ("avg_eh", "avg_path_length")}
-                    for p in pair
-                ]
-                ratio = ratio_results(mean[0], mean[1])
-                kept = (
-                    sum(fails) == 0
-                    and not ratio["anomaly"]
-                    and mean[1]["avg_path_length"] >= mean[0]["avg_path_length"]
-                )
-                if kept and (best is None or ratio["trade_off"] > best[0]):
-                    best = (ratio["trade_off"], e, m)
+                sel = selection(pair)
+                best = _best(best, sel, (e, m))
+                fails, mean, ratio = sel["fails"], sel["mean"], sel["ratio"]
                 lines.append(
                     f"| {size} | {robots} | {e} | {m} | {len(pair[0])} | {fails[0]} / {fails[1]} "
                     f"| {_fmt(mean[0]['avg_path_length'])} | {_fmt(mean[1]['avg_path_length'])} "
-                    f"| {_fmt(mean[0]['avg_eh'])} | {_fmt(mean[1]['avg_eh'])} | {_fmt(ratio['trade_off'], 1)} | {'yes' if kept else 'no'} |"
+                    f"| {_fmt(mean[0]['avg_eh'])} | {_fmt(mean[1]['avg_eh'])} | {_fmt(ratio['trade_off'], 1)} | {'yes' if sel['kept'] else 'no'} |"
                 )
         chosen[(size, robots)] = best
     lines += [
@@ -366,6 +383,76 @@ def table15(rows: list[dict]) -> list[str]:
         ours = f"{got[1]}, {got[2]}" if got else "none kept"
         lines.append(
             f"| {key[0]} | {key[1]} | {e}, {m} | {ours} | {_fmt(got[0], 1) if got else '-'} |"
+        )
+    return lines + [""]
+
+
+def table15_ppo(rows: list[dict]) -> list[str]:
+    """Table 15's PPO column: every total-timesteps budget, the rule, Table 16's choice.
+
+    The study's Table 15 lists the budgets it tried, not their results, so only ours are
+    shown. Each budget is trained at the fraction of it that the runs record
+    (``extra["timesteps"]``); the Table 16 budget is the Table 17 scenario itself.
+    """
+    runs = group_runs(rows)
+    lines = [
+        "## Tables 15-16: the grid parameter test (PPO)",
+        "",
+        "Every total-timesteps budget of Table 15's PPO column, with and without EH, over "
+        "our seeds; each trained at the timesteps in the `Trained` column (a tenth of the "
+        "study's budget, at least one 2048-step SB3 rollout: so 10k and 20k both train 2048 "
+        "steps; see the README). The study's Table 15 prints the budgets it tried but none of "
+        "their results, so there is no study value to set beside ours. " + _RULE,
+        "",
+        "| Grid | Robots | Study timesteps | Trained | Seeds | Failures per seed (no EH / EH) | Path no EH | Path EH | EH no EH | EH with EH | Trade-off % | Kept |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    chosen: dict[tuple[int, int], tuple | None] = {}
+    fewest: dict[tuple[int, int], tuple[float, int] | None] = {}
+    for (size, robots), budgets in TABLE15_PPO.items():
+        best: tuple | None = None
+        least: tuple[float, int] | None = None
+        for t in budgets:
+            name = table15_ppo_name(size, robots, t)
+            pair = [runs.get((name, "ppo", eh), []) for eh in (False, True)]
+            if not all(pair):
+                continue
+            sel = selection(pair)
+            best = _best(best, sel, (t,))
+            fails = [spread([r["failures"] for r in p]) for p in pair]
+            total = fails[0]["mean"] + fails[1]["mean"]
+            if least is None or total < least[0]:
+                least = (total, t)
+            good = [[r for r in p if r["successes"]] for p in pair]
+            cells = [
+                _cell(spread([r[k] for r in g]))
+                for k in ("avg_path_length", "avg_eh")
+                for g in good
+            ]
+            trained = sorted({r["extra"].get("timesteps") for r in pair[0] + pair[1]})
+            lines.append(
+                f"| {size} | {robots} | {t} | {', '.join(str(x) for x in trained)} "
+                f"| {len(pair[0])} / {len(pair[1])} "
+                f"| {_fmt(fails[0]['mean'], 1)} / {_fmt(fails[1]['mean'], 1)} "
+                f"| {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} "
+                f"| {_fmt(sel['ratio']['trade_off'], 1)} | {'yes' if sel['kept'] else 'no'} |"
+            )
+        chosen[(size, robots)] = best
+        fewest[(size, robots)] = least
+    lines += [
+        "",
+        "`Fewest failures`: the budget with the fewest failures per seed (no EH + EH), the "
+        "rule's first criterion alone, for when no budget is kept.",
+        "",
+        "| Grid | Robots | Table 16 (timesteps) | Our rule's choice | Trade-off % | Fewest failures |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key, (t16, _, _) in SOURCE_TABLE16.items():
+        got, least = chosen.get(key), fewest.get(key)
+        lines.append(
+            f"| {key[0]} | {key[1]} | {t16} | {got[1] if got else 'none kept'} "
+            f"| {_fmt(got[0], 1) if got else '-'} "
+            f"| {f'{least[1]} ({_fmt(least[0], 1)} per seed)' if least else '-'} |"
         )
     return lines + [""]
 
@@ -543,7 +630,7 @@ def write_tables(rows: list[dict], out, header: list[str] | None = None):
 
     lines = ["# Navigation: every table of the study, with spread and verdicts", ""]
     lines += header or []
-    lines += study_tables(rows) + times_table(rows) + table15(rows)
+    lines += study_tables(rows) + times_table(rows) + table15(rows) + table15_ppo(rows)
     lines += energy_section(rows) + three_robot_section(rows)
     path = Path(out) / "tables.md"
     path.parent.mkdir(parents=True, exist_ok=True)

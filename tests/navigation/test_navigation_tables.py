@@ -123,3 +123,40 @@ def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
     line = next(x for x in text.splitlines() if x.startswith("| energy-grid5-r1 |"))
     assert "exact DP | 10/10" in line and "10/10 robots, 10/10 starts | False" in line
     assert (tmp_path / "runs.csv").read_text().count("\n") == len(rows) + 1
+
+
+def test_table15_ppo_applies_the_selection_rule_to_every_budget_of_the_ppo_column():
+    from navigation.tables import table15_ppo
+
+    def runs(name, paths, harvests, failures=(0, 0)):
+        return [
+            {**_fake(name, "ppo", eh, s, paths[eh], harvests[eh], failures[eh]),
+             "extra": {"timesteps": 2048}}
+            for eh in (0, 1)
+            for s in range(2)
+        ]  # fmt: skip
+
+    # one failure per no-EH seed: dropped
+    rows = runs("t15-grid5-r1-t10000", (3.0, 3.0), (1.0, 3.0), failures=(1, 0))
+    rows += runs("grid5-r1", (3.0, 3.0), (1.0, 1.5))  # kept, trade-off 150 %
+    rows += runs("t15-grid5-r1-t50000", (3.0, 4.0), (1.0, 2.4))  # kept, trade-off 180 %
+    rows += runs("grid5-r2", (3.0, 2.0), (1.0, 2.0))  # EH path shorter: dropped
+    text = "\n".join(table15_ppo(rows))
+    assert "| 5 | 1 | 20000 | 50000 | 180.0 | 20000 (0.0 per seed) |" in text
+    assert "| 5 | 2 | 50000 | none kept | - | 50000 (0.0 per seed) |" in text
+    assert "| 20 | 1 | 20000 | none kept | - | - |" in text  # not run
+    line = next(x for x in text.splitlines() if x.startswith("| 5 | 1 | 10000 |"))
+    assert "| 2048 | 2 / 2 | 1.0 / 0.0 |" in line and line.endswith("| no |")
+
+
+@pytest.mark.rl
+def test_table15_ppo_renders_real_runs_with_their_trained_timesteps(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="PPO needs the rl extra")
+    from navigation.tables import table15_ppo
+
+    rows = [
+        run_one("t15-grid5-r1-t10000", "ppo", eh, cache_dir=tmp_path, ppo_timesteps=64)
+        for eh in (False, True)
+    ]
+    line = next(x for x in table15_ppo(rows) if x.startswith("| 5 | 1 | 10000 |"))
+    assert "| 10000 | 64 | 1 / 1 |" in line
