@@ -210,21 +210,23 @@ def study_tables(rows: list[dict]) -> list[str]:
     """Markdown of Tables 11, 14, 17-20: study value, our mean ± sd [min, max], verdict."""
     lines: list[str] = []
     comp = comparison_rows(rows)
-    counts = {m: [0, 0, 0, 0] for m in ("qlearning", "ppo")}  # rows, path in, EH in, fail in
+    # rows, path in, EH in, failures in, rows with >= 10 seeds
+    counts = {m: [0, 0, 0, 0, 0] for m in ("qlearning", "ppo")}
     for c in comp:
         k = counts[c["method"]]
         k[0] += 1
         k[1] += c["verdict"]["path"]
         k[2] += c["verdict"]["eh"]
         k[3] += c["verdict"]["failures"]
+        k[4] += c["seeds"] >= 10
     lines += [
         "## Summary of the verdicts",
         "",
-        "| Method | Rows | Failures inside | Path inside | EH inside |",
-        "|---|---|---|---|---|",
+        "| Method | Rows | Rows with >= 10 seeds | Failures inside | Path inside | EH inside |",
+        "|---|---|---|---|---|---|",
     ]
-    for m, (n, p, e, f) in counts.items():
-        lines.append(f"| {m} | {n} | {f} | {p} | {e} |")
+    for m, (n, p, e, f, full) in counts.items():
+        lines.append(f"| {m} | {n} | {full} | {f} | {p} | {e} |")
     lines.append("")
     for table, title in TABLE_TITLES.items():
         lines += [f"## {title}", ""]

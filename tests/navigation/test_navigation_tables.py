@@ -118,6 +118,7 @@ def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
         for e in (False, True)
     ]
     text = write_tables(rows, tmp_path).read_text()
+    assert "| qlearning | 46 | 0 | " in text  # 46 Q-learning rows, none with 10 seeds here
     for table in (11, 14, 15, 17, 18, 19, 20):
         assert f"Table {table}" in text or f"Tables {table}" in text
     line = next(x for x in text.splitlines() if x.startswith("| energy-grid5-r1 |"))
