@@ -57,8 +57,8 @@ def _ppo_timesteps(name: str, fraction: float) -> int:
 
 
 def table_tasks(plan: TablePlan = TablePlan()) -> list[dict]:
-    """Every run of the plan, PPO first (the smallest budgets first), then Q-learning, then the
-    exact ones."""
+    """Every run of the plan: PPO first (Table 15's column, then the smallest budgets first),
+    then Q-learning, then the exact ones."""
     ppo: list[dict] = []
     q: list[dict] = []
     exact: set[tuple[str, bool]] = set()
@@ -112,6 +112,7 @@ def table_tasks(plan: TablePlan = TablePlan()) -> list[dict]:
         {"scenario": name, "method": "exact", "use_eh": eh, "seed": 0, "exact_method": "auto"}
         for name, eh in sorted(exact)
     ]
-    # the cheapest budgets first: a study stopped for time has the most rows complete
-    ppo.sort(key=lambda t: t["ppo_timesteps"])
+    # Table 15's PPO column first (never run before), then the cheapest budgets first: a
+    # study stopped for time has that table and the most rows complete
+    ppo.sort(key=lambda t: (not t["scenario"].startswith("t15-"), t["ppo_timesteps"]))
     return ppo + q + exact_tasks
