@@ -112,7 +112,9 @@ def table_tasks(plan: TablePlan = TablePlan()) -> list[dict]:
         {"scenario": name, "method": "exact", "use_eh": eh, "seed": 0, "exact_method": "auto"}
         for name, eh in sorted(exact)
     ]
-    # Table 15's PPO column first (never run before), then the cheapest budgets first: a
-    # study stopped for time has that table and the most rows complete
-    ppo.sort(key=lambda t: (not t["scenario"].startswith("t15-"), t["ppo_timesteps"]))
+    # Table 15's PPO column first (never run before; its Table 16 budgets are the grid rows of
+    # Table 17), then the cheapest budgets first: a study stopped for time has that table and
+    # the most rows complete
+    t15 = {table15_ppo_name(g, r, t) for (g, r), ts in TABLE15_PPO.items() for t in ts}
+    ppo.sort(key=lambda t: (t["scenario"] not in t15, t["ppo_timesteps"]))
     return ppo + q + exact_tasks
