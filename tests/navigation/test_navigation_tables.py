@@ -71,6 +71,39 @@ def test_the_plan_runs_every_study_row_with_the_promised_seeds():
     assert replace(plan, ppo_seeds=2) != plan
 
 
+def test_the_plan_trains_10_ppo_seeds_on_every_ppo_row_and_every_table15_ppo_budget():
+    from navigation.cases import TABLE15_PPO, all_scenarios, table15_ppo_name
+
+    tasks = table_tasks(TablePlan())
+    ppo: dict[tuple[str, bool], list[dict]] = {}
+    for t in tasks:
+        if t["method"] == "ppo":
+            ppo.setdefault((t["scenario"], t["use_eh"]), []).append(t)
+    assert all(sorted(t["seed"] for t in ts) == list(range(10)) for ts in ppo.values())
+    study = {(name, eh) for _, name, method, eh in SOURCE if method == "ppo"}
+    extras = {(n, True) for n in ("energy-base1", "energy-base2", "energy-grid5-r1")}
+    extras |= {("energy-grid5-r2", True), ("energy-r3-grid5", True)}
+    extras |= {("r3-grid5", False), ("r3-grid5", True)}
+    t15 = set()
+    for (size, robots), budgets in TABLE15_PPO.items():
+        for budget in budgets:
+            name = table15_ppo_name(size, robots, budget)
+            assert all_scenarios()[name].train.ppo_timesteps == budget
+            for eh in (False, True):
+                t15.add((name, eh))
+                (first, *_) = ppo[(name, eh)]
+                assert first["ppo_timesteps"] == max(2048, budget // 10)
+    assert len(t15) == 2 * 10  # 10 budgets of Table 15's PPO column, with and without EH
+    assert set(ppo) == study | extras | t15
+    # Table 16's budgets are Table 17's rows, planned once; the other budgets have no
+    # exact run of their own (the optimum does not depend on the budget)
+    assert table15_ppo_name(5, 1, 20_000) == "grid5-r1"
+    assert table15_ppo_name(20, 2, 50_000) == "t15-grid20-r2-t50000"
+    keys = [(t["scenario"], t["method"], t["use_eh"], t["seed"]) for t in tasks]
+    assert len(keys) == len(set(keys))
+    assert not [t for t in tasks if t["method"] == "exact" and t["scenario"].startswith("t15")]
+
+
 def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
     from navigation.tables import write_tables
 
@@ -85,8 +118,46 @@ def test_write_tables_prints_every_study_table_and_the_energy_detours(tmp_path):
         for e in (False, True)
     ]
     text = write_tables(rows, tmp_path).read_text()
+    assert "| qlearning | 46 | 0 | " in text  # 46 Q-learning rows, none with 10 seeds here
     for table in (11, 14, 15, 17, 18, 19, 20):
         assert f"Table {table}" in text or f"Tables {table}" in text
     line = next(x for x in text.splitlines() if x.startswith("| energy-grid5-r1 |"))
     assert "exact DP | 10/10" in line and "10/10 robots, 10/10 starts | False" in line
     assert (tmp_path / "runs.csv").read_text().count("\n") == len(rows) + 1
+
+
+def test_table15_ppo_applies_the_selection_rule_to_every_budget_of_the_ppo_column():
+    from navigation.tables import table15_ppo
+
+    def runs(name, paths, harvests, failures=(0, 0)):
+        return [
+            {**_fake(name, "ppo", eh, s, paths[eh], harvests[eh], failures[eh]),
+             "extra": {"timesteps": 2048}}
+            for eh in (0, 1)
+            for s in range(2)
+        ]  # fmt: skip
+
+    # one failure per no-EH seed: dropped
+    rows = runs("t15-grid5-r1-t10000", (3.0, 3.0), (1.0, 3.0), failures=(1, 0))
+    rows += runs("grid5-r1", (3.0, 3.0), (1.0, 1.5))  # kept, trade-off 150 %
+    rows += runs("t15-grid5-r1-t50000", (3.0, 4.0), (1.0, 2.4))  # kept, trade-off 180 %
+    rows += runs("grid5-r2", (3.0, 2.0), (1.0, 2.0))  # EH path shorter: dropped
+    text = "\n".join(table15_ppo(rows))
+    assert "| 5 | 1 | 20000 | 50000 | 180.0 | 20000 (0.0 per seed) |" in text
+    assert "| 5 | 2 | 50000 | none kept | - | 50000 (0.0 per seed) |" in text
+    assert "| 20 | 1 | 20000 | none kept | - | - |" in text  # not run
+    line = next(x for x in text.splitlines() if x.startswith("| 5 | 1 | 10000 |"))
+    assert "| 2048 | 2 / 2 | 1.0 / 0.0 |" in line and line.endswith("| no |")
+
+
+@pytest.mark.rl
+def test_table15_ppo_renders_real_runs_with_their_trained_timesteps(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="PPO needs the rl extra")
+    from navigation.tables import table15_ppo
+
+    rows = [
+        run_one("t15-grid5-r1-t10000", "ppo", eh, cache_dir=tmp_path, ppo_timesteps=64)
+        for eh in (False, True)
+    ]
+    line = next(x for x in table15_ppo(rows) if x.startswith("| 5 | 1 | 10000 |"))
+    assert "| 10000 | 64 | 1 / 1 |" in line
