@@ -50,9 +50,10 @@ def test_fixed_assignment_subproblem_matches_the_dp_when_capacity_is_loose() -> 
 
 def test_lbbd_respects_its_time_limit_as_wall_time() -> None:
     ci = synthetic(seed=2, robots=3, tasks=14, capacity=1, battery=0.1)
-    # Numba compiles on first use (then cached): warm up along the same path, the same limit
-    # (a 0.5 s warm-up stopped before the rush and left its kernels to the timed call)
-    solve(ci, "lbbd", Variant(), time_limit=2.0)
+    # Numba compiles on first use (then cached): warm up along the same path with time to
+    # spare, so no kernel is left to the timed call (on a cold cache a 2 s warm-up stopped
+    # inside compilation, and the timed call compiled the rush's kernels: 22 s)
+    solve(ci, "lbbd", Variant(), time_limit=60.0)
     t0 = time.perf_counter()
     res = solve(ci, "lbbd", Variant(), time_limit=2.0)
     assert time.perf_counter() - t0 < 4.0

@@ -20,24 +20,25 @@ def test_every_size_has_at_least_five_instances_and_the_issues_methods(name):
     sizes = Counter((i.options.get("robots"), i.options.get("tasks")) for i in cfg.instances)
     assert min(sizes.values()) >= 5
     algs = {a.name: a for a in cfg.algorithms}
-    assert set(algs) == {
-        "APSO",
-        "PSO",
-        "GA",
-        "APSO-fair",
-        "PSO-fair",
-        "GA-fair",
-        "IG",
-        "GREEDY",
-        "CP-SAT",
-    }
+    methods = {"APSO", "PSO", "GA", "APSO-fair", "PSO-fair", "GA-fair", "IG", "GREEDY", "CP-SAT"}
+    # lbbd at the same wall time (issue 15) in every study but B, which was not rerun (its
+    # header comment says why)
+    assert set(algs) == methods | ({"LBBD"} if name != "study-b.toml" else set())
     for base in ("APSO", "PSO", "GA"):
         paper, fair = algs[base].params, algs[f"{base}-fair"].params
         assert (paper["iterations"], paper["stall"]) == (100, 15)
         assert fair["stall"] == 0 and fair["seed_greedy"] is True
-    budgets = {algs[n].time_limit for n in ("APSO-fair", "PSO-fair", "GA-fair", "IG", "CP-SAT")}
-    assert len(budgets) == 1  # equal wall time
-    assert [step.solver for step in cfg.reference.steps()] == ["ig", "lbbd"]
+    timed = {"APSO-fair", "PSO-fair", "GA-fair", "IG", "CP-SAT", "LBBD"} & set(algs)
+    assert len({algs[n].time_limit for n in timed}) == 1  # equal wall time
+    chain = [step.solver for step in cfg.reference.steps()]
+    assert chain[:2] == ["ig", "lbbd"]
+    if name == "study-c.toml":  # then CP-SAT for M <= 10 and lbbd again for M <= 16
+        assert [(s.key, s.max_tasks) for s in cfg.reference.steps()[2:]] == [
+            ("cpsat", 10),
+            ("lbbd-120", 16),
+        ]
+    else:
+        assert len(chain) == 2
     assert cfg.reference.bounds  # the bound ladder: certified gaps, not a solver's own bound
     assert all(
         {v.label() for v in a.variants} == {"fixed/full/EA", "fixed/EU"} for a in cfg.algorithms
