@@ -418,6 +418,10 @@ def table15_ppo(rows: list[dict]) -> list[str]:
             name = table15_ppo_name(size, robots, t)
             pair = [runs.get((name, "ppo", eh), []) for eh in (False, True)]
             if not all(pair):
+                lines.append(
+                    f"| {size} | {robots} | {t} | - | {len(pair[0])} / {len(pair[1])} "
+                    "| not run |  |  |  |  |  |  |"
+                )
                 continue
             sel = selection(pair)
             best = _best(best, sel, (t,))

@@ -146,6 +146,7 @@ def test_table15_ppo_applies_the_selection_rule_to_every_budget_of_the_ppo_colum
     assert "| 5 | 1 | 20000 | 50000 | 180.0 | 20000 (0.0 per seed) |" in text
     assert "| 5 | 2 | 50000 | none kept | - | 50000 (0.0 per seed) |" in text
     assert "| 20 | 1 | 20000 | none kept | - | - |" in text  # not run
+    assert "| 20 | 1 | 100000 | - | 0 / 0 | not run |" in text
     line = next(x for x in text.splitlines() if x.startswith("| 5 | 1 | 10000 |"))
     assert "| 2048 | 2 / 2 | 1.0 / 0.0 |" in line and line.endswith("| no |")
 
