@@ -416,11 +416,13 @@ class Budget:
     def for_solver(self) -> float:
         """Seconds to give the solver call: what is left, less a reserve for reading its answer.
 
-        The reserve (10 % of the limit, between 0.1 and 2 s) covers reading the plan and
+        The reserve (10 % of the limit, between 0.25 and 2 s) covers reading the plan and
         building the result, and a solver's overshoot of its own limit (HiGHS: about 0.4 s
-        on Scenario B at load 6; both solvers about 0.1 s on a 1 s limit at load 7).
+        on Scenario B at load 6; both solvers about 0.1 s on a 1 s limit at load 7; CP-SAT
+        with free sequences at M = 40 ended 0.27-0.28 s past a 1 s limit in a fresh clone
+        with a 0.1 s reserve, hence the 0.25 s floor).
         """
-        reserve = min(2.0, max(0.1, 0.1 * self.limit))
+        reserve = min(2.0, max(0.25, 0.1 * self.limit))
         return max(0.01, self.remaining() - reserve)
 
     def check(self, stage: str) -> None:
