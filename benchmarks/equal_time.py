@@ -203,7 +203,7 @@ def done_rows(args: argparse.Namespace, out: Path) -> list[dict]:
 def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
     """Every instance in turn; ``runs.csv`` is rewritten after each one (a kill loses at most
     the instance in progress; ``--resume`` skips the instances already there)."""
-    rows: list[dict] = [dict(r) for r in done_rows(args, out)]
+    rows: list[dict] = done_rows(args, out)
     done = {r["instance"] for r in rows}
     budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
     all_cases = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
@@ -228,7 +228,7 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
                 for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
                     res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
                     rows.append(row_of(case, method, budget, 0, res))
-        _write_csv(out / "runs.csv", [{k: str(v) for k, v in r.items()} for r in rows])
+        _write_csv(out / "runs.csv", rows)
         took = time.perf_counter() - t_start
         print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {took / 60:.1f} min", flush=True)
     return rows

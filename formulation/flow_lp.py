@@ -207,8 +207,9 @@ def flow_lp_value(
 
     ``split`` (EA, ``charging=full``): one binary per robot, "charges at least once"; a robot
     that does not charge gets no charging time, one that does at least
-    :func:`first_charge_floor` of it. Every schedule lies in one of these cases, so the MIP's
-    dual bound (valid at any stop) is a lower bound; it is the LP's without the binaries.
+    :func:`first_charge_floor` of it. Every schedule lies in one of these cases, so the bound
+    of :func:`_branch_and_bound` (valid at any stop) is a lower bound; without binaries
+    (:func:`splits` false) it is the plain LP.
     """
     m, n_r = compiled.n_tasks, compiled.n_robots
     if m == 0 or n_r == 0:
@@ -232,8 +233,10 @@ def flow_lp_value(
             pj.append(j)
     pa_arr, pj_arr = np.array(pa), np.array(pj)
     n_arc = len(pa_arr)
-    floor = first_charge_floor(compiled)
-    split = split and aware and variant.charging == "full"
+    split = split and splits(compiled, variant)
+    if split:
+        floor = first_charge_floor(compiled)
+        order_size = np.bincount(compiled.order_of, minlength=max(orders, default=0) + 1)
     for r in range(n_r):
         robot_w: list[tuple[int, float]] = []  # (charging-time column, its largest value)
         src = np.where(pa_arr < 0, int(compiled.start_node[r]), drop[np.maximum(pa_arr, 0)])
@@ -265,9 +268,8 @@ def flow_lp_value(
                         0.0,
                     )
                 ws = np.array([w[o] for o in orders])
-                robot_w += [
-                    (w[o], e_max / rate * int((compiled.order_of == o).sum())) for o in orders
-                ]
+                if split:
+                    robot_w += [(w[o], e_max / rate * int(order_size[o])) for o in orders]
                 time_cols += [z, ws]
                 time_vals += [t_z, np.ones(len(ws))]
                 en_cols += [z, ws]

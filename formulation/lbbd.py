@@ -894,19 +894,17 @@ def _rush_phase(
             "nodes": en.stats.get("nodes", 0),
         }
         info["stages"].append(stage)
-        if cands is None and direct:
-            direct = False
-            continue
-        direct = False
+        was_direct, direct = direct, False
         if cands is None:
+            if was_direct:
+                continue  # the incumbent was too far: climb in stages instead
             break
         stage["candidates"] = len(cands)
-        low, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
-        best = low[1]
+        low, best, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
         stage["decided"] = decided
-        bound = max(bound, min(low[0], target, best.makespan))
+        bound = max(bound, min(low, target, best.makespan))
         stage["bound"] = bound
-        if low[0] < target:
+        if low < target:
             break  # an undecided candidate (or the clock) holds the bound here
     info["bound"] = bound
     return min(bound, best.makespan), best
@@ -920,8 +918,8 @@ def _refute(
     deadline: float,
     stats: dict[str, Any],
     t0: float,
-) -> tuple[tuple[int, Evaluated], int]:
-    """Solve the candidates in bound order; ((least bound left open, incumbent), decided)."""
+) -> tuple[int, Evaluated, int]:
+    """Solve the candidates in bound order; (least bound left open, incumbent, decided)."""
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
     while k < len(cands):
@@ -945,7 +943,7 @@ def _refute(
             open_low.append(max(cand.value, sub_bound))
         k += 1
     low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
-    return (low, best), k - len(open_low)
+    return low, best, k - len(open_low)
 
 
 def _loop(
