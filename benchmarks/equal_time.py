@@ -37,10 +37,23 @@ Full protocol (about 7 CPU-hours on one core)::
 
     NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py --out results/equal-time-full --free-check
 
-It need not run in one go: ``runs.csv`` is rewritten after every instance, and the same command
-with ``--resume`` skips the instances already in it (the protocol, recorded in
-``protocol.json``, must be the same); each session's wall time and load are appended to
-``sessions.csv`` and the summary reports their sum.
+It need not run in one go: ``runs.csv`` is rewritten after every budget of an instance (a kill
+loses at most the budget in progress), and the same command with ``--resume`` skips the
+instance-budget blocks already in it (the protocol, recorded in ``protocol.json``, must be the
+same); each session's wall time and load are appended to ``sessions.csv`` and the summary
+reports their sum.
+
+Nor on one core: ``--shard K/N`` runs every N-th instance from the K-th (K = 0..N-1), one
+process per core, each into its own ``--out``; ``--combine DIR ...`` then merges the shards'
+``runs.csv`` (the protocols must agree but for the shard) into ``--out`` and analyses them
+(the best known is taken over every shard, as over one run). The free-sequence table runs in
+shard 0 only. On a shared machine, a file ``OUT/PAUSE`` holds the run between two runs (none
+is cut; nothing is timed while it waits) until the file is removed::
+
+    NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py --out results/equal-time-full/shard-0 \
+        --shard 0/2 --free-check --resume        # and, beside it, --shard 1/2 into shard-1
+    python benchmarks/equal_time.py --out results/equal-time-full \
+        --combine results/equal-time-full/shard-0 results/equal-time-full/shard-1
 """
 
 from __future__ import annotations
@@ -178,12 +191,37 @@ def protocol_of(args: argparse.Namespace) -> dict[str, Any]:
         "validation": not args.no_validation,
         "cpsat": not args.no_cpsat,
         "methods": list(args.methods),
+        **({"shard": args.shard} if args.shard else {}),
     }
 
 
+def _shard(text: str | None) -> tuple[int, int]:
+    """``"K/N"`` as (K, N), checked; None as (0, 1)."""
+    if not text:
+        return 0, 1
+    try:
+        k, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise SystemExit(f"--shard {text!r}: expected K/N, e.g. 0/2") from None
+    if not 0 <= k < n:
+        raise SystemExit(f"--shard {text!r}: K must be in 0..N-1")
+    return k, n
+
+
+def selected_cases(args: argparse.Namespace) -> list[Case]:
+    """The protocol's instances, or this shard's every N-th of them (``--shard K/N``)."""
+    k, n = _shard(args.shard)
+    every = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
+    return every[k::n]
+
+
+def _block(row: dict) -> tuple[str, str, float]:
+    return row["instance"], row["budget_kind"], float(row["budget"])
+
+
 def done_rows(args: argparse.Namespace, out: Path) -> list[dict]:
-    """With ``--resume``: the rows of ``runs.csv`` (only whole instances are ever written, so
-    every instance in it is complete); the protocol must be the one that wrote them."""
+    """With ``--resume``: the rows of ``runs.csv`` (only whole instance-budget blocks are ever
+    written, so every block in it is complete); the protocol must be the one that wrote them."""
     protocol = protocol_of(args)
     path = out / "protocol.json"
     runs = out / "runs.csv"
@@ -201,37 +239,51 @@ def done_rows(args: argparse.Namespace, out: Path) -> list[dict]:
 
 
 def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
-    """Every instance in turn; ``runs.csv`` is rewritten after each one (a kill loses at most
-    the instance in progress; ``--resume`` skips the instances already there)."""
+    """Every instance and budget in turn; ``runs.csv`` is rewritten after each block (a kill
+    loses at most the block in progress; ``--resume`` skips the blocks already there)."""
     rows: list[dict] = done_rows(args, out)
-    done = {r["instance"] for r in rows}
+    done = {_block(r) for r in rows}
     budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
-    all_cases = cases(args.a_sizes, args.b_sizes, args.seeds, not args.no_validation)
+    all_cases = selected_cases(args)
     methods = args.methods
     seeds = spawn_seeds(2026, args.runs)
     t_start = time.perf_counter()
     for ci, case in enumerate(all_cases):
-        if case.name in done:
+        todo = [b for b in budgets if (case.name, b[0], float(b[1])) not in done]
+        if not todo:
             print(f"[{ci + 1}/{len(all_cases)}] {case.name} in runs.csv, skipped", flush=True)
             continue
-        greedy = solve(case.compiled, "greedy")
-        rows.append(row_of(case, "greedy", ("seconds", 0.0), 0, greedy))
-        for budget in budgets:
+        greedy = solve(case.compiled, "greedy")  # deterministic: the same on a resume
+        if (case.name, "seconds", 0.0) not in done:
+            rows.append(row_of(case, "greedy", ("seconds", 0.0), 0, greedy))
+        for budget in todo:
             ig_runs = []
             for method in methods:
                 for k in range(args.runs):
+                    wait_while_paused(out)
                     res = run_heuristic(case, method, budget, seeds[k])
                     rows.append(row_of(case, method, budget, k, res))
                     if method == "ig":
                         ig_runs.append(res)
             if budget[0] == "seconds" and not args.no_cpsat and ig_runs:
                 for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
+                    wait_while_paused(out)
                     res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
                     rows.append(row_of(case, method, budget, 0, res))
-        _write_csv(out / "runs.csv", rows)
+            _write_csv(out / "runs.csv", rows)
         took = time.perf_counter() - t_start
         print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {took / 60:.1f} min", flush=True)
     return rows
+
+
+def wait_while_paused(out: Path, poll_s: float = 5.0) -> None:
+    """Hold between two runs while ``out/PAUSE`` exists (module docstring)."""
+    announced = False
+    while (out / "PAUSE").exists():
+        if not announced:
+            print(f"{out / 'PAUSE'} exists: waiting between runs", flush=True)
+            announced = True
+        time.sleep(poll_s)
 
 
 def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -> float:
@@ -248,10 +300,52 @@ def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -
         return sum(float(r["minutes"]) for r in csv.DictReader(fh))
 
 
+def combine(shards: list[Path], out: Path) -> str:
+    """Merge the shard folders' ``runs.csv`` into ``out`` and write its ``summary.md``.
+
+    The shards' protocols must agree but for ``shard``, and together hold every shard 0..N-1
+    once. The wall time reported is the longest shard's (they run side by side); each
+    shard's sessions are kept in ``out/sessions.csv`` with the shard named.
+    """
+    protocols = [json.loads((d / "protocol.json").read_text()) for d in shards]
+    labels = [pr.pop("shard", None) for pr in protocols]
+    if any(pr != protocols[0] for pr in protocols):
+        raise SystemExit("--combine: the shards ran different protocols (protocol.json)")
+    parts = sorted(_shard(x) for x in labels) if None not in labels else []
+    if not parts or parts != [(k, parts[0][1]) for k in range(parts[0][1])]:
+        raise SystemExit(f"--combine: expected shards 0..N-1 of one N once each, got {labels}")
+    rows, sessions, totals, commands = [], [], [], []
+    for d, label in zip(shards, labels, strict=True):
+        with (d / "runs.csv").open() as fh:
+            rows += list(csv.DictReader(fh))
+        with (d / "sessions.csv").open() as fh:
+            mine = [{"shard": label, **r} for r in csv.DictReader(fh)]
+        sessions += mine
+        totals.append(sum(float(r["minutes"]) for r in mine))
+        commands.append((d / "command.txt").read_text().strip())
+        free = d / "free-sequences.csv"
+        if free.is_file():
+            (out / "free-sequences.csv").write_bytes(free.read_bytes())
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "runs.csv", rows)
+    _write_csv(out / "sessions.csv", sessions)
+    (out / "protocol.json").write_text(json.dumps(protocols[0], indent=1) + "\n")
+    command = " ; ".join(commands)
+    load = (
+        f"{len(shards)} shards side by side, one process each (shard totals "
+        + " / ".join(f"{t:.1f}" for t in totals)
+        + " min; every session's load: sessions.csv)"
+    )
+    (out / "command.txt").write_text("\n".join(commands) + "\n")
+    text = analyse(rows, out, command, max(totals), load)
+    (out / "summary.md").write_text(text)
+    return text
+
+
 def free_check(args: argparse.Namespace) -> list[dict]:
     """APSO, PSO, GA with --sequence free at paper settings on every Scenario A / B case."""
     rows = []
-    for case in cases(args.a_sizes, args.b_sizes, args.seeds, False):
+    for case in cases(args.a_sizes, args.b_sizes, args.seeds, False):  # every shard's
         greedy = solve(case.compiled, "greedy")
         for h in HEURISTICS:
             res = solve(case.compiled, h, Variant(sequence="free"), seed=0)
@@ -619,7 +713,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
     p.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)
     p.add_argument("--quick", action="store_true", help="a one-minute slice (module docstring)")
+    p.add_argument("--shard", help="K/N: run every N-th instance from the K-th (docstring)")
+    p.add_argument("--combine", type=Path, nargs="+", help="merge these shard folders into OUT")
     args = p.parse_args(argv)
+    _shard(args.shard)
     if args.quick:
         for key, value in QUICK.items():
             setattr(args, key, value)
@@ -645,6 +742,10 @@ def main(argv: list[str] | None = None) -> None:
         (args.out / "command.txt").write_text(command + "\n")
         print(f"free-sequence check: {(time.perf_counter() - t0) / 60:.1f} min, load {load0}")
         return
+    if args.combine:
+        text = combine(args.combine, args.out)
+        print(text)
+        return
     if args.analyse_only:
         with (args.out / "runs.csv").open() as fh:
             rows = list(csv.DictReader(fh))
@@ -664,7 +765,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         print(warm, flush=True)
         rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
-        if args.free_check:
+        if args.free_check and _shard(args.shard)[0] == 0:
             _write_csv(args.out / "free-sequences.csv", free_check(args))
     wall = (time.perf_counter() - t0) / 60
     load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())

@@ -422,12 +422,20 @@ class Budget:
         with free sequences at M = 40 ended 0.27-0.28 s past a 1 s limit in a fresh clone
         with a 0.1 s reserve, hence the 0.25 s floor).
         """
-        reserve = min(2.0, max(0.25, 0.1 * self.limit))
-        return max(0.01, self.remaining() - reserve)
+        return max(0.01, self.remaining() - self.reserve())
+
+    def reserve(self) -> float:
+        """Seconds kept back for reading an answer: 10 % of the limit, between 0.25 and 2 s."""
+        return min(2.0, max(0.25, 0.1 * self.limit))
 
     def check(self, stage: str) -> None:
-        """Raise :class:`OutOfTime` when nothing of the budget is left at ``stage``."""
-        if self.remaining() <= 0.0:
+        """Raise :class:`OutOfTime` when only the :meth:`reserve` is left at ``stage``.
+
+        Stopping then, not at zero, keeps the limit: unwinding a half-built model frees it
+        (CP-SAT, 6 robots and 40 free tasks: 30-45 ms on a quiet machine, 0.3 s in a loaded
+        CI run that ended at 1.30 s for a 1 s limit when this checked for zero).
+        """
+        if self.remaining() <= self.reserve():
             raise OutOfTime(stage)
 
 

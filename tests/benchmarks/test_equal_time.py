@@ -35,3 +35,54 @@ def test_resuming_with_another_protocol_is_refused(tmp_path: Path):
     main([*TINY, "--out", str(tmp_path)])
     with pytest.raises(SystemExit, match="another protocol"):
         main([*TINY[:-1], "apso-tuned", "--out", str(tmp_path), "--resume"])
+
+
+def test_a_killed_run_resumes_from_the_last_whole_budget_block(tmp_path: Path):
+    two = [*TINY[:1], "0.05", "0.1", *TINY[2:]]  # two wall-time budgets
+    main([*two, "--out", str(tmp_path)])
+    full = _rows(tmp_path)
+    kept = [r for r in full if not (r["method"] == "ig" and float(r["budget"]) == 0.1)]
+    with (tmp_path / "runs.csv").open("w", newline="") as fh:  # as if killed in block 0.1 s
+        w = csv.DictWriter(fh, fieldnames=list(full[0]))
+        w.writeheader()
+        w.writerows(kept)
+    main([*two, "--out", str(tmp_path), "--resume"])
+    again = _rows(tmp_path)
+    assert again[: len(kept)] == kept  # the finished block is not rerun
+    assert [r["method"] for r in again].count("greedy") == 1
+    assert sorted((r["method"], r["budget"]) for r in again) == sorted(
+        (r["method"], r["budget"]) for r in full
+    )
+
+
+def test_shards_split_the_instances_and_combine_into_one_analysis(tmp_path: Path):
+    args = [*TINY[:8], "10", "15", "20", *TINY[9:]]  # three instances
+    main([*args, "--out", str(tmp_path / "s0"), "--shard", "0/2"])
+    main([*args, "--out", str(tmp_path / "s1"), "--shard", "1/2"])
+    s0 = {r["instance"] for r in _rows(tmp_path / "s0")}
+    s1 = {r["instance"] for r in _rows(tmp_path / "s1")}
+    assert s0 == {"A-10-s0", "A-20-s0"} and s1 == {"A-15-s0"}
+    with pytest.raises(SystemExit, match="shards 0..N-1"):
+        main(["--out", str(tmp_path / "all"), "--combine", str(tmp_path / "s0")])
+    main(["--out", str(tmp_path / "all"), "--combine", str(tmp_path / "s0"), str(tmp_path / "s1")])
+    assert {r["instance"] for r in _rows(tmp_path / "all")} == s0 | s1
+    summary = (tmp_path / "all" / "summary.md").read_text()
+    assert all(f"| {i} |" in summary for i in s0 | s1)
+    with pytest.raises(SystemExit, match="K/N"):
+        main([*args, "--out", str(tmp_path / "bad"), "--shard", "2"])
+
+
+def test_a_pause_file_holds_the_run_between_runs_until_it_is_removed(tmp_path: Path):
+    import threading
+    import time
+
+    from benchmarks.equal_time import wait_while_paused
+
+    (tmp_path / "PAUSE").touch()
+    waiter = threading.Thread(target=wait_while_paused, args=(tmp_path, 0.01))
+    waiter.start()
+    time.sleep(0.2)
+    assert waiter.is_alive()  # held
+    (tmp_path / "PAUSE").unlink()
+    waiter.join(timeout=5)
+    assert not waiter.is_alive()
