@@ -31,12 +31,14 @@ checked by CP as in Lam, Desaulniers & Stuckey (C&OR 2022):
 * **Early rush** (small instances whose fleet must charge, ``charging=full``, M <=
   ``RUSH_MAX_TASKS``, N <= ``RUSH_MAX_ROBOTS``): instead of the master, :mod:`formulation.rush`
   lists every partition below a target with a bound that adds the chargers' capacity for the
-  robots' first charges, and each candidate, in bound order, is solved exactly by the
-  subproblem; the incumbent falls as they are solved, and when the next candidate's bound
-  reaches it, it is optimal (measured: the N = 4 frontier proven at M = 10, 12, 14, 16,
-  results/exact/). The target is the incumbent when that listing finishes in a share of the
-  time, else it climbs in stages from the bound (:func:`_rush_phase`), and every stage that
-  decides its candidates raises the bound to its target.
+  robots' first charges, and each candidate, in bound order, is refuted by its capacity-only
+  chain value (:mod:`formulation.chains`: exact without Eq 17, under 1 ms) or else solved
+  exactly by the subproblem; the incumbent falls as they are solved, and when the next
+  candidate's bound reaches it, it is optimal (measured: the N = 4 frontier proven at M = 10,
+  12, 14, 16, results/exact/). The target is the incumbent when that listing finishes in a
+  share of the time, else it climbs in stages from the bound, as far per stage as the last two
+  predict (:func:`_rush_phase`), and every stage that decides its candidates raises the bound
+  to its target.
 * **Warm start**: the warm start's own schedule is kept as an incumbent (when it reads back
   into robot plans that verify), besides its assignment re-timed by the DP; the registry
   chains ``ig -> lbbd`` with ``--param warm_ig=SECONDS`` (:mod:`easdst.solvers`: this layer may
@@ -60,6 +62,7 @@ master's bound).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -126,6 +129,17 @@ RUSH_STAGES = 16
 #: where the stages would repeat work; at paper-c N = 6, M = 16 it was cut at 15-16 s on all
 #: five seeds (load 7-9), time the stages need.
 RUSH_DIRECT_SHARE = 0.15
+#: A stage may jump past one step when the search below its target is predicted to take at
+#: most this share of the time left (:func:`_next_target`; the prediction extrapolates the
+#: last two stages, so the share leaves room for it to be off by 2x).
+RUSH_JUMP_SHARE = 0.5
+#: ... and only from stages of at least this many seconds each (tiny ones mispredicted: at
+#: seed 0, two stages of 0.07 and 0.02 s led to a jump that listed more than 200,000
+#: candidates and ended the phase, measured 2026-12-17 at load 2).
+RUSH_JUMP_MIN_S = 1.0
+#: The listing keeps at most this many candidates (the chain value refutes them at about
+#: 0.5 ms each; 200,000 overflowed at seed 0 with a target 30 ds above the incumbent found).
+RUSH_MAX_CANDIDATES = 1_000_000
 RUSH_DIRECT_MAX_ROBOTS = 4
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
@@ -865,7 +879,10 @@ def _rush_phase(
     candidate, and a candidate is either refuted (its exact subproblem has nothing below the
     incumbent), or left with the larger of its rush bound and its subproblem's bound; the
     least of those, of T and of the incumbent bounds the optimum. A stage that leaves a
-    candidate undecided ends the phase (the bound cannot pass it). The first stage tries the
+    candidate undecided ends the phase (the bound cannot pass it). Refutation (measured at
+    that seed, 1,441 candidates below 5052): the chain value refuted every one, 0.6 ms each,
+    where the CP-SAT subproblem took 21 ms (12 to build, 9 to solve). Targets climb by one
+    step or as far as :func:`_next_target` predicts is affordable. The first stage tries the
     incumbent itself with :data:`RUSH_DIRECT_SHARE` of the time (enough at N = 4; skipped
     above :data:`RUSH_DIRECT_MAX_ROBOTS`).
     """
@@ -878,15 +895,21 @@ def _rush_phase(
     stats["rush"] = info
     step = max(1, (best.makespan - bound) // RUSH_STAGES)
     direct = compiled.n_robots <= RUSH_DIRECT_MAX_ROBOTS  # first: the incumbent itself
+    done: list[tuple[int, int, float]] = []  # completed stages: target, nodes, seconds
     while bound < best.makespan:
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
-        target = best.makespan if direct else min(best.makespan, bound + step)
+        target = best.makespan if direct else _next_target(bound, step, best.makespan, done, left)
         if direct:
             left *= RUSH_DIRECT_SHARE
         t2 = time.perf_counter()
-        cands = en.search(target, max_nodes=int(RUSH_NODES_PER_S * left), deadline=t2 + left)
+        cands = en.search(
+            target,
+            max_nodes=int(RUSH_NODES_PER_S * left),
+            max_out=RUSH_MAX_CANDIDATES,
+            deadline=t2 + left,
+        )
         took = time.perf_counter() - t2
         stage: dict[str, Any] = {
             "target": target,
@@ -899,6 +922,7 @@ def _rush_phase(
             if was_direct:
                 continue  # the incumbent was too far: climb in stages instead
             break
+        done.append((target, int(stage["nodes"]), took))
         stage["candidates"] = len(cands)
         low, best, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
         stage["decided"] = decided
@@ -908,6 +932,30 @@ def _rush_phase(
             break  # an undecided candidate (or the clock) holds the bound here
     info["bound"] = bound
     return min(bound, best.makespan), best
+
+
+def _next_target(
+    bound: int, step: int, upper: int, done: list[tuple[int, int, float]], left: float
+) -> int:
+    """The next stage's target: one ``step`` above the bound, or further when the last two
+    completed stages predict that the search below it fits in :data:`RUSH_JUMP_SHARE` of the
+    time left (nodes grow about geometrically with the target: measured at paper-c N = 6,
+    M = 16, seed 0, x1.9-2.2 per 47 ds from 4911 to 5099); never above the incumbent."""
+    low = min(upper, bound + step)
+    if len(done) < 2 or done[-1][0] <= done[-2][0]:
+        return low
+    (t1, n1, s1), (t2, n2, s2) = done[-2], done[-1]
+    if min(s1, s2) < RUSH_JUMP_MIN_S:
+        return low  # small searches grow erratically (x14.6, then x0.3 per step at seed 0)
+    growth = max(n2, 1) / max(n1, 1)
+    if growth <= 1.0:
+        return low
+    rate = max(n2, 1) / s2  # nodes per second
+    affordable = RUSH_JUMP_SHARE * left * rate / max(n2, 1)
+    if affordable <= 1.0:
+        return low
+    reach = t2 + int(math.log(affordable) / math.log(growth) * (t2 - t1))
+    return max(low, min(upper, reach))
 
 
 def _refute(
@@ -920,6 +968,9 @@ def _refute(
     t0: float,
 ) -> tuple[int, Evaluated, int]:
     """Solve the candidates in bound order; (least bound left open, incumbent, decided)."""
+    from formulation.chains import chain_value
+
+    chains = variant.aware and variant.charging == "full"
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
     while k < len(cands):
@@ -931,16 +982,25 @@ def _refute(
         if left <= 0.05:
             break
         # only a schedule below the incumbent matters: upper = incumbent - 1 (a refutation
-        # is then an infeasibility proof, not an optimality proof at the incumbent)
+        # is then an infeasibility proof, not an optimality proof at the incumbent); the
+        # capacity-only chain value (:mod:`formulation.chains`) refutes most in under 1 ms
+        lower = cand.value
+        if chains:
+            value = chain_value(compiled, cand.assign, best.makespan)
+            if value >= best.makespan:
+                stats["chain_refuted"] = stats.get("chain_refuted", 0) + 1
+                k += 1
+                continue
+            lower = max(lower, value)
         status, _, sub_bound, sched = solve_fixed_assignment(
-            compiled, variant, cand.assign, cand.value, best.makespan - 1, min(left, 5.0)
+            compiled, variant, cand.assign, lower, best.makespan - 1, min(left, 5.0)
         )
         stats["subproblems"] += 1
         if sched is not None and sched.makespan < best.makespan:
             best = sched
             stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
         if status == "unknown":
-            open_low.append(max(cand.value, sub_bound))
+            open_low.append(max(lower, sub_bound))
         k += 1
     low = min([*open_low, best.makespan] + ([cands[k].value] if k < len(cands) else []))
     return low, best, k - len(open_low)
