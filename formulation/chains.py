@@ -30,6 +30,8 @@ unknown (-1; the caller falls back to CP-SAT), as does a search over ``max_nodes
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
@@ -60,7 +62,7 @@ def robot_patterns(
     rate: np.ndarray,
     stop: int,
     max_patterns: int,
-) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[Any, ...]:
     """Every charge pattern of one robot over ``tasks`` (global order) ending below ``stop``.
 
     Returns (count, no-charge end or _INF, n_int, rel, tail, dur, ch, gap_late): pattern p has
