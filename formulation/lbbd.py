@@ -137,6 +137,9 @@ RUSH_JUMP_SHARE = 0.5
 #: seed 0, two stages of 0.07 and 0.02 s led to a jump that listed more than 200,000
 #: candidates and ended the phase, measured 2026-12-17 at load 2).
 RUSH_JUMP_MIN_S = 1.0
+#: ... and by at most this many steps (about 8x the work of one step: at seed 3 a jump of 8
+#: steps to a far incumbent, 5107 -> 5474, was predicted at 220 s and not done in 331 s).
+RUSH_JUMP_MAX_STEPS = 3
 #: The listing keeps at most this many candidates (the chain value refutes them at about
 #: 0.5 ms each; 200,000 overflowed at seed 0 with a target 30 ds above the incumbent found).
 RUSH_MAX_CANDIDATES = 1_000_000
@@ -896,11 +899,16 @@ def _rush_phase(
     step = max(1, (best.makespan - bound) // RUSH_STAGES)
     direct = compiled.n_robots <= RUSH_DIRECT_MAX_ROBOTS  # first: the incumbent itself
     done: list[tuple[int, int, float]] = []  # completed stages: target, nodes, seconds
+    jump = True  # until a jump fails: then one step at a time
     while bound < best.makespan:
         left = deadline - SAFETY_S - time.perf_counter()
         if left <= 0.05:
             break
-        target = best.makespan if direct else _next_target(bound, step, best.makespan, done, left)
+        target = (
+            best.makespan
+            if direct
+            else _next_target(bound, step, best.makespan, done if jump else [], left)
+        )
         if direct:
             left *= RUSH_DIRECT_SHARE
         t2 = time.perf_counter()
@@ -921,6 +929,9 @@ def _rush_phase(
         if cands is None:
             if was_direct:
                 continue  # the incumbent was too far: climb in stages instead
+            if jump and target > min(best.makespan, bound + step):
+                jump = False  # the jump was too far: go on one step at a time
+                continue
             break
         done.append((target, int(stage["nodes"]), took))
         stage["candidates"] = len(cands)
@@ -937,10 +948,12 @@ def _rush_phase(
 def _next_target(
     bound: int, step: int, upper: int, done: list[tuple[int, int, float]], left: float
 ) -> int:
-    """The next stage's target: one ``step`` above the bound, or further when the last two
-    completed stages predict that the search below it fits in :data:`RUSH_JUMP_SHARE` of the
-    time left (nodes grow about geometrically with the target: measured at paper-c N = 6,
-    M = 16, seed 0, x1.9-2.2 per 47 ds from 4911 to 5099); never above the incumbent."""
+    """The next stage's target: one ``step`` above the bound, or up to
+    :data:`RUSH_JUMP_MAX_STEPS` steps when the last two completed stages predict that the
+    search below it fits in :data:`RUSH_JUMP_SHARE` of the time left (nodes grow about
+    geometrically with the target: measured at paper-c N = 6, M = 16, seed 0, x1.9-2.2 per
+    47 ds from 4911 to 5099); never above the incumbent. A jump that does not finish is
+    followed by single steps (:func:`_rush_phase`)."""
     low = min(upper, bound + step)
     if len(done) < 2 or done[-1][0] <= done[-2][0]:
         return low
@@ -955,7 +968,7 @@ def _next_target(
     if affordable <= 1.0:
         return low
     reach = t2 + int(math.log(affordable) / math.log(growth) * (t2 - t1))
-    return max(low, min(upper, reach))
+    return max(low, min(upper, reach, bound + RUSH_JUMP_MAX_STEPS * step))
 
 
 def _refute(

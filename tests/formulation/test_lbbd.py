@@ -113,7 +113,7 @@ def test_lbbd_proves_the_cpsat_optimum_with_six_robots_by_the_early_rush() -> No
 
 
 def test_rush_stages_jump_only_as_far_as_the_last_two_predict_and_never_past_the_incumbent():
-    from formulation.lbbd import RUSH_JUMP_SHARE, _next_target
+    from formulation.lbbd import RUSH_JUMP_MAX_STEPS, RUSH_JUMP_SHARE, _next_target
 
     # fewer than two stages done, or stages too short to extrapolate: one step
     assert _next_target(5000, 50, 5200, [(5000, 10**6, 1.0)], 100.0) == 5050
@@ -122,7 +122,9 @@ def test_rush_stages_jump_only_as_far_as_the_last_two_predict_and_never_past_the
     # nodes double per 50 ds at 5e5 nodes/s: 1e6 * 2^k <= share * 100 s * 5e5/s
     done = [(4950, 5 * 10**5, 1.0), (5000, 10**6, 2.0)]
     reach = 5000 + int(math.log2(RUSH_JUMP_SHARE * 100.0 / 2) * 50)
-    assert _next_target(5000, 50, 6000, done, 100.0) == reach > 5050
+    assert _next_target(5000, 50, 6000, done, 100.0) == min(reach, 5000 + 50 * RUSH_JUMP_MAX_STEPS)
+    assert _next_target(5000, 50, 6000, done, 100.0) > 5050
+    assert _next_target(5000, 50, 6000, done, 10**6) == 5000 + 50 * RUSH_JUMP_MAX_STEPS
     assert _next_target(5000, 50, 5120, done, 100.0) == 5120  # capped at the incumbent
     assert _next_target(5000, 50, 6000, done, 0.1) == 5050  # no time to jump: one step
     flat = [(4950, 10**6, 2.0), (5000, 10**6, 2.0)]
