@@ -62,7 +62,7 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictInt, model_validator
@@ -151,7 +151,9 @@ class ChainStep:
     ``max_tasks`` runs the step only on instances with at most that many tasks (e.g. a long
     CP-SAT proof attempt where it can prove; ``None``: every instance). ``name`` is the
     source's name in the store (default: the solver), so one solver may appear twice, e.g. a
-    short run everywhere and a long one on small instances.
+    short run everywhere and a long one on small instances. ``energy`` (``aware`` or
+    ``unaware``) runs it only on that energy variant (e.g. CP-SAT where it proves the EU
+    references and ``lbbd``'s early rush does not apply).
     """
 
     solver: str
@@ -159,15 +161,17 @@ class ChainStep:
     params: dict[str, Any] = field(default_factory=dict)
     max_tasks: int | None = None
     name: str | None = None
+    energy: str | None = None
 
     @property
     def key(self) -> str:
         """The source's name: ``name`` if given, else the solver."""
         return self.name or self.solver
 
-    def applies(self, n_tasks: int) -> bool:
-        """Whether this step runs on an instance with ``n_tasks`` tasks."""
-        return self.max_tasks is None or n_tasks <= self.max_tasks
+    def applies(self, n_tasks: int, energy: str | None = None) -> bool:
+        """Whether this step runs on an instance with ``n_tasks`` tasks and on ``energy``."""
+        fits = self.max_tasks is None or n_tasks <= self.max_tasks
+        return fits and (self.energy is None or energy is None or energy == self.energy)
 
 
 @dataclass(frozen=True)
@@ -222,7 +226,7 @@ class ReferencePolicy:
         if not self.chain:
             del data["chain"]
         for step in data.get("chain", []):
-            for key in ("max_tasks", "name"):
+            for key in ("max_tasks", "name", "energy"):
                 if step[key] is None:
                     del step[key]
         if not self.bounds:
@@ -415,6 +419,7 @@ class ChainBlock(_Block):
     params: dict[str, Any] = Field(default_factory=dict)
     max_tasks: Count | None = None
     name: str | None = None
+    energy: Literal["aware", "unaware"] | None = None
 
 
 class ReferenceBlock(_Block):
@@ -711,7 +716,12 @@ def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
         where = f"reference.chain[{i}]"
         _checked_solver(block.solver, dict(block.params), file, where)
         step = ChainStep(
-            block.solver, block.time_limit, dict(block.params), block.max_tasks, block.name
+            block.solver,
+            block.time_limit,
+            dict(block.params),
+            block.max_tasks,
+            block.name,
+            block.energy,
         )
         if step.key in [s.key for s in out]:
             raise ConfigError(

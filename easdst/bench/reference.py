@@ -110,7 +110,7 @@ def compute_reference(
         best = _greedy_source(compiled, instance, variant, sources)
     proven = False
     for step in policy.steps():
-        if proven or not step.applies(compiled.n_tasks):
+        if proven or not step.applies(compiled.n_tasks, variant.energy):
             continue  # nothing can beat a proven optimum; the step is sized for smaller M
         try:
             result = _chain_solve(compiled, variant, step, policy.workers, best)

@@ -239,6 +239,26 @@ def test_a_chain_step_after_a_proof_and_a_step_sized_for_fewer_tasks_are_skipped
     assert ran == ["ig", "cpsat"]
 
 
+def test_a_chain_step_with_an_energy_runs_only_on_that_variant(monkeypatch):
+    import easdst.bench.reference as reference
+    from easdst.bench.runner import build_instance
+
+    chain = [{"solver": "ig"}, {"solver": "cpsat", "energy": "unaware"}]
+    config = _chain_config(chain=chain)
+    compiled = build_instance(config.instances[0])
+    ran = _recording_chain(monkeypatch, {"cpsat": "feasible", "ig": "feasible"})
+    reference.compute_reference(compiled, "i", Variant(), config.reference)
+    assert ran == ["ig"]  # EA: the EU-only step is skipped
+    ran.clear()
+    eu = Variant("fixed", "full", "unaware")
+    reference.compute_reference(compiled, "i", eu, config.reference)
+    assert ran == ["ig", "cpsat"]
+    assert "energy" not in _chain_config(chain=chain[:1]).normalised()["reference"]["chain"][0]
+    with pytest.raises(ConfigError) as err:
+        _chain_config(chain=[{"solver": "ig", "energy": "EA"}])
+    assert "reference.chain[0].energy" in err.value.one_line()
+
+
 def test_one_solver_may_run_twice_under_two_names_and_each_is_its_own_source(monkeypatch):
     import easdst.bench.reference as reference
     from easdst.bench.runner import build_instance

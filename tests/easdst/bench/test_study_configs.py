@@ -32,10 +32,11 @@ def test_every_size_has_at_least_five_instances_and_the_issues_methods(name):
     assert len({algs[n].time_limit for n in timed}) == 1  # equal wall time
     chain = [step.solver for step in cfg.reference.steps()]
     assert chain[:2] == ["ig", "lbbd"]
-    if name == "study-c.toml":  # then CP-SAT for M <= 10 and lbbd again for M <= 16
-        assert [(s.key, s.max_tasks) for s in cfg.reference.steps()[2:]] == [
-            ("cpsat", 10),
-            ("lbbd-120", 16),
+    if name == "study-c.toml":  # then CP-SAT for M <= 10, lbbd again and CP-SAT (EU) for M <= 16
+        assert [(s.key, s.max_tasks, s.energy) for s in cfg.reference.steps()[2:]] == [
+            ("cpsat", 10, None),
+            ("lbbd-600", 16, None),
+            ("cpsat-eu", 16, "unaware"),
         ]
     else:
         assert len(chain) == 2
