@@ -106,15 +106,27 @@ def instance_info(spec: InstanceSpec, compiled: CompiledInstance) -> dict[str, A
 
 # ----------------------------------------------------------------------------- tasks
 def _single_threaded() -> None:
-    """Keep numba to one thread in this (worker) process (2-core machine, many workers)."""
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    if "numba" in sys.modules:
-        try:
-            import numba
+    """Keep numba to one thread in this (worker) process (2-core machine, many workers).
 
-            numba.set_num_threads(1)
-        except Exception:  # noqa: BLE001 - best effort; the env var covers new processes
-            pass
+    The variable is for processes started from here. In this process, numba's config must
+    agree with its thread pool: numba re-reads ``NUMBA_*`` variables at every compilation and
+    refuses a changed ``NUMBA_NUM_THREADS`` once the pool runs (``--workers 1`` without the
+    variable set: every ``lbbd`` reference whose kernels compiled after this call failed with
+    "Cannot set NUMBA_NUM_THREADS to a different value once the threads have been launched").
+    So the config is re-read before the pool starts, or, if it already runs, the variable keeps
+    the pool's size and the pool is limited to one thread instead.
+    """
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    if "numba" not in sys.modules:
+        return
+    import numba
+    from numba.np.ufunc import parallel
+
+    if not parallel._is_initialized:
+        numba.config.reload_config()  # the pool, when it starts, starts with one thread
+    else:
+        os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(1)
 
 
 _WARMED: set[str] = set()
