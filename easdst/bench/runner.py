@@ -125,7 +125,7 @@ def _single_threaded() -> None:
     if not parallel._is_initialized:
         numba.config.reload_config()  # the pool, when it starts, starts with one thread
     else:
-        os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
+        os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     numba.set_num_threads(1)
 
 
