@@ -40,8 +40,9 @@ Full protocol (about 7 CPU-hours on one core)::
 It need not run in one go: ``runs.csv`` is rewritten after every budget of an instance (a kill
 loses at most the budget in progress), and the same command with ``--resume`` skips the
 instance-budget blocks already in it (the protocol, recorded in ``protocol.json``, must be the
-same); each session's wall time and load are appended to ``sessions.csv`` and the summary
-reports their sum.
+same); each session's wall time (less the time held by ``PAUSE``) and load are appended to
+``sessions.csv``, also when it is stopped by Ctrl-C or ``kill``, and the summary reports their
+sum.
 
 Nor on one core: ``--shard K/N`` runs every N-th instance from the K-th (K = 0..N-1), one
 process per core, each into its own ``--out``; ``--combine DIR ...`` then merges the shards'
@@ -276,14 +277,32 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
     return rows
 
 
+#: Seconds this process has waited on ``PAUSE`` (left out of the session's wall time).
+_PAUSED = [0.0]
+
+
 def wait_while_paused(out: Path, poll_s: float = 5.0) -> None:
     """Hold between two runs while ``out/PAUSE`` exists (module docstring)."""
     announced = False
-    while (out / "PAUSE").exists():
-        if not announced:
-            print(f"{out / 'PAUSE'} exists: waiting between runs", flush=True)
-            announced = True
-        time.sleep(poll_s)
+    t0 = time.perf_counter()
+    try:
+        while (out / "PAUSE").exists():
+            if not announced:
+                print(f"{out / 'PAUSE'} exists: waiting between runs", flush=True)
+                announced = True
+            time.sleep(poll_s)
+    finally:
+        _PAUSED[0] += time.perf_counter() - t0
+
+
+def _stop_on_sigterm() -> None:
+    """``kill`` (SIGTERM) stops like Ctrl-C: the session is logged before the process exits."""
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
 
 
 def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -> float:
@@ -764,10 +783,24 @@ def main(argv: list[str] | None = None) -> None:
             f"{k} {v:.1f} s" for k, v in took.items()
         )
         print(warm, flush=True)
-        rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
-        if args.free_check and _shard(args.shard)[0] == 0:
-            _write_csv(args.out / "free-sequences.csv", free_check(args))
-    wall = (time.perf_counter() - t0) / 60
+        if not args.quick:
+            _stop_on_sigterm()
+        try:
+            rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
+            if args.free_check and _shard(args.shard)[0] == 0:
+                _write_csv(args.out / "free-sequences.csv", free_check(args))
+        except KeyboardInterrupt:
+            if not args.quick:  # the blocks written so far stay; log this session's time
+                kept = 0
+                if (args.out / "runs.csv").is_file():
+                    with (args.out / "runs.csv").open() as fh:
+                        kept = sum(1 for _ in csv.DictReader(fh))
+                minutes = (time.perf_counter() - t0 - _PAUSED[0]) / 60
+                stopped = f"{load0} / stopped"
+                log_session(args.out, started, minutes, stopped, kept)
+                print(f"stopped: {kept} rows kept, {minutes:.1f} min logged", flush=True)
+            raise SystemExit(130) from None
+    wall = (time.perf_counter() - t0 - _PAUSED[0]) / 60
     load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
     if not args.quick:
         wall = log_session(args.out, started, wall, load, len(rows))

@@ -86,3 +86,27 @@ def test_a_pause_file_holds_the_run_between_runs_until_it_is_removed(tmp_path: P
     (tmp_path / "PAUSE").unlink()
     waiter.join(timeout=5)
     assert not waiter.is_alive()
+
+
+def test_a_stopped_session_is_logged_and_keeps_its_finished_blocks(tmp_path: Path, monkeypatch):
+    import benchmarks.equal_time as et
+
+    real = et.run_heuristic
+    calls = []
+
+    def stop_in_the_second_block(case, method, budget, seed, warm=None):
+        calls.append(budget)
+        if budget == ("seconds", 0.1):
+            raise KeyboardInterrupt  # as SIGTERM does (it raises KeyboardInterrupt)
+        return real(case, method, budget, seed, warm)
+
+    monkeypatch.setattr(et, "run_heuristic", stop_in_the_second_block)
+    two = [*TINY[:1], "0.05", "0.1", *TINY[2:]]
+    with pytest.raises(SystemExit) as stop:
+        main([*two, "--out", str(tmp_path)])
+    assert stop.value.code == 130
+    kept = _rows(tmp_path)
+    assert {float(r["budget"]) for r in kept if r["method"] == "ig"} == {0.05}
+    with (tmp_path / "sessions.csv").open() as fh:
+        (session,) = list(csv.DictReader(fh))
+    assert int(session["rows_after"]) == len(kept) and "stopped" in session["load_start_end"]
