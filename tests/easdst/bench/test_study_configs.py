@@ -21,9 +21,8 @@ def test_every_size_has_at_least_five_instances_and_the_issues_methods(name):
     assert min(sizes.values()) >= 5
     algs = {a.name: a for a in cfg.algorithms}
     methods = {"APSO", "PSO", "GA", "APSO-fair", "PSO-fair", "GA-fair", "IG", "GREEDY", "CP-SAT"}
-    # lbbd at the same wall time (issue 15) in every study but B, which was not rerun (its
-    # header comment says why)
-    assert set(algs) == methods | ({"LBBD"} if name != "study-b.toml" else set())
+    # and lbbd at the same wall time (issue 15) in every study
+    assert set(algs) == methods | {"LBBD"}
     for base in ("APSO", "PSO", "GA"):
         paper, fair = algs[base].params, algs[f"{base}-fair"].params
         assert (paper["iterations"], paper["stall"]) == (100, 15)
