@@ -33,7 +33,7 @@ Every schedule is verified (:func:`easdst.solvers.solve`). Output in ``--out``: 
 (one row per run, with its incumbent trace), ``summary.md`` (tables, tests, the must-show
 checks), ``anytime.png``, ``free-sequences.csv``, and ``command.txt``.
 
-Full protocol (about 7 CPU-hours on one core)::
+Full protocol (10-12 CPU-hours on one core, measured on its first instance)::
 
     NUMBA_NUM_THREADS=1 python benchmarks/equal_time.py --out results/equal-time-full --free-check
 
@@ -333,6 +333,7 @@ def combine(shards: list[Path], out: Path) -> str:
     parts = sorted(_shard(x) for x in labels) if None not in labels else []
     if not parts or parts != [(k, parts[0][1]) for k in range(parts[0][1])]:
         raise SystemExit(f"--combine: expected shards 0..N-1 of one N once each, got {labels}")
+    out.mkdir(parents=True, exist_ok=True)
     rows, sessions, totals, commands = [], [], [], []
     for d, label in zip(shards, labels, strict=True):
         with (d / "runs.csv").open() as fh:
@@ -345,7 +346,6 @@ def combine(shards: list[Path], out: Path) -> str:
         free = d / "free-sequences.csv"
         if free.is_file():
             (out / "free-sequences.csv").write_bytes(free.read_bytes())
-    out.mkdir(parents=True, exist_ok=True)
     _write_csv(out / "runs.csv", rows)
     _write_csv(out / "sessions.csv", sessions)
     (out / "protocol.json").write_text(json.dumps(protocols[0], indent=1) + "\n")
@@ -725,9 +725,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--no-cpsat", action="store_true")
     p.add_argument("--free-check", action="store_true", help="also the free-sequence table")
     p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
-    p.add_argument(
-        "--resume", action="store_true", help="skip the instances already in OUT/runs.csv"
-    )
+    p.add_argument("--resume", action="store_true", help="skip the blocks already in OUT/runs.csv")
     p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
     p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
     p.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)

@@ -331,74 +331,79 @@ def _bb(
     return best
 
 
-def chain_value(
-    compiled: CompiledInstance,
-    assign: np.ndarray,
-    stop: int,
-    max_patterns: int = MAX_PATTERNS,
-    max_nodes: int = MAX_NODES,
-) -> int:
-    """Least makespan of ``assign`` with every constraint but Eq 17 (module docstring), capped
-    at ``stop`` (a value ``>= stop`` means none below it); -1 when unknown (a limit hit)."""
-    n_r = compiled.n_robots
-    due = compiled.deadline[compiled.order_of].astype(np.int64)
-    leg_time = compiled.leg_time.astype(np.int64)
-    leg_net = compiled.leg_net().astype(np.int64)
-    tnet = compiled.task_net().astype(np.int64)
-    pick = compiled.pick_node.astype(np.int64)
-    drop = compiled.drop_node.astype(np.int64)
-    ttime = compiled.task_time.astype(np.int64)
-    reserve = compiled.reserve.astype(np.int64)
-    ch_node = compiled.charger_node.astype(np.int64)
-    rate = compiled.charge_rate.astype(np.int64)
-    rows = []
-    for r in range(n_r):
-        tasks = np.flatnonzero(np.asarray(assign) == r).astype(np.int64)
-        got = robot_patterns(
-            tasks,
-            int(compiled.start_node[r]),
-            int(compiled.e0[r]),
-            int(compiled.e_max[r]),
-            leg_time,
-            leg_net,
-            pick,
-            drop,
-            ttime,
-            tnet,
-            reserve,
-            due,
-            ch_node,
-            rate,
-            int(stop),
-            int(max_patterns),
-        )
-        if got[0] < 0:
-            return -1
-        if got[0] == 0 and got[1] >= _INF:
-            return int(stop)  # this robot has no schedule below stop
-        rows.append(got)
-    width = max(1, max(g[0] for g in rows))
-    kmax = max(1, max(g[5].shape[1] for g in rows))
-    counts = np.array([g[0] for g in rows], dtype=np.int64)
-    free_end = np.array([g[1] for g in rows], dtype=np.int64)
-    n_int = np.zeros((n_r, width), dtype=np.int64)
-    rel = np.zeros((n_r, width), dtype=np.int64)
-    tail = np.zeros((n_r, width), dtype=np.int64)
-    dur = np.zeros((n_r, width, kmax), dtype=np.int64)
-    ch = np.zeros((n_r, width, kmax), dtype=np.int64)
-    gap_late = np.zeros((n_r, width, kmax, 2), dtype=np.int64)
-    for r, (k, _, ni, re, ta, du, c, gl) in enumerate(rows):
-        n_int[r, :k], rel[r, :k], tail[r, :k] = ni[:k], re[:k], ta[:k]
-        w = du.shape[1]
-        dur[r, :k, :w], ch[r, :k, :w], gap_late[r, :k, :w] = du[:k], c[:k], gl[:k]
-    chain = tail.copy()
-    for kk in range(kmax):
-        on = kk < n_int
-        chain += np.where(on, dur[:, :, kk], 0)
-        chain += np.where(kk + 1 < n_int, gap_late[:, :, kk, 0], 0)
-    caps = compiled.capacity.astype(np.int64)
-    return int(
-        _bb(
+class ChainValue:
+    """:func:`chain_value` for one compiled instance: its integer arrays read once, so that
+    the early rush's hundreds of thousands of candidates pay only for their own patterns."""
+
+    def __init__(self, compiled: CompiledInstance) -> None:
+        self.compiled = compiled
+        self.due = compiled.deadline[compiled.order_of].astype(np.int64)
+        self.leg_time = compiled.leg_time.astype(np.int64)
+        self.leg_net = compiled.leg_net().astype(np.int64)
+        self.tnet = compiled.task_net().astype(np.int64)
+        self.pick = compiled.pick_node.astype(np.int64)
+        self.drop = compiled.drop_node.astype(np.int64)
+        self.ttime = compiled.task_time.astype(np.int64)
+        self.reserve = compiled.reserve.astype(np.int64)
+        self.ch_node = compiled.charger_node.astype(np.int64)
+        self.rate = compiled.charge_rate.astype(np.int64)
+        self.caps = compiled.capacity.astype(np.int64)
+
+    def __call__(
+        self,
+        assign: np.ndarray,
+        stop: int,
+        max_patterns: int = MAX_PATTERNS,
+        max_nodes: int = MAX_NODES,
+    ) -> int:
+        """The value of ``assign`` capped at ``stop`` (:func:`chain_value`)."""
+        compiled = self.compiled
+        n_r = compiled.n_robots
+        assign = np.asarray(assign)
+        rows = []
+        for r in range(n_r):
+            got = robot_patterns(
+                np.flatnonzero(assign == r).astype(np.int64),
+                int(compiled.start_node[r]),
+                int(compiled.e0[r]),
+                int(compiled.e_max[r]),
+                self.leg_time,
+                self.leg_net,
+                self.pick,
+                self.drop,
+                self.ttime,
+                self.tnet,
+                self.reserve,
+                self.due,
+                self.ch_node,
+                self.rate,
+                int(stop),
+                int(max_patterns),
+            )
+            if got[0] < 0:
+                return -1
+            if got[0] == 0 and got[1] >= _INF:
+                return int(stop)  # this robot has no schedule below stop
+            rows.append(got)
+        width = max(1, max(g[0] for g in rows))
+        kmax = max(1, max(g[5].shape[1] for g in rows))
+        counts = np.array([g[0] for g in rows], dtype=np.int64)
+        free_end = np.array([g[1] for g in rows], dtype=np.int64)
+        n_int = np.zeros((n_r, width), dtype=np.int64)
+        rel = np.zeros((n_r, width), dtype=np.int64)
+        tail = np.zeros((n_r, width), dtype=np.int64)
+        dur = np.zeros((n_r, width, kmax), dtype=np.int64)
+        ch = np.zeros((n_r, width, kmax), dtype=np.int64)
+        gap_late = np.zeros((n_r, width, kmax, 2), dtype=np.int64)
+        for r, (k, _, ni, re, ta, du, c, gl) in enumerate(rows):
+            n_int[r, :k], rel[r, :k], tail[r, :k] = ni[:k], re[:k], ta[:k]
+            w = du.shape[1]
+            dur[r, :k, :w], ch[r, :k, :w], gap_late[r, :k, :w] = du[:k], c[:k], gl[:k]
+        chain = tail.copy()
+        for kk in range(kmax):
+            chain += np.where(kk < n_int, dur[:, :, kk], 0)
+            chain += np.where(kk + 1 < n_int, gap_late[:, :, kk, 0], 0)
+        value = _bb(
             counts,
             free_end,
             n_int,
@@ -408,8 +413,21 @@ def chain_value(
             ch,
             gap_late,
             chain,
-            caps,
+            self.caps,
             int(stop),
             int(max_nodes),
         )
-    )
+        return int(value)
+
+
+def chain_value(
+    compiled: CompiledInstance,
+    assign: np.ndarray,
+    stop: int,
+    max_patterns: int = MAX_PATTERNS,
+    max_nodes: int = MAX_NODES,
+) -> int:
+    """Least makespan of ``assign`` with every constraint but Eq 17 (module docstring), capped
+    at ``stop`` (a value ``>= stop`` means none below it); -1 when unknown (a limit hit).
+    Many assignments of one instance: :class:`ChainValue`."""
+    return ChainValue(compiled)(assign, stop, max_patterns, max_nodes)

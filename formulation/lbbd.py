@@ -129,6 +129,7 @@ RUSH_STAGES = 16
 #: where the stages would repeat work; at paper-c N = 6, M = 16 it was cut at 15-16 s on all
 #: five seeds (load 7-9), time the stages need.
 RUSH_DIRECT_SHARE = 0.15
+RUSH_DIRECT_MAX_ROBOTS = 4
 #: A stage may jump past one step when the search below its target is predicted to take at
 #: most this share of the time left (:func:`_next_target`; the prediction extrapolates the
 #: last two stages, so the share leaves room for it to be off by 2x).
@@ -143,7 +144,6 @@ RUSH_JUMP_MAX_STEPS = 3
 #: The listing keeps at most this many candidates (the chain value refutes them at about
 #: 0.5 ms each; 200,000 overflowed at seed 0 with a target 30 ds above the incumbent found).
 RUSH_MAX_CANDIDATES = 1_000_000
-RUSH_DIRECT_MAX_ROBOTS = 4
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
@@ -981,9 +981,9 @@ def _refute(
     t0: float,
 ) -> tuple[int, Evaluated, int]:
     """Solve the candidates in bound order; (least bound left open, incumbent, decided)."""
-    from formulation.chains import chain_value
+    from formulation.chains import ChainValue
 
-    chains = variant.aware and variant.charging == "full"
+    chain_value = ChainValue(compiled) if variant.aware and variant.charging == "full" else None
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
     while k < len(cands):
@@ -998,8 +998,8 @@ def _refute(
         # is then an infeasibility proof, not an optimality proof at the incumbent); the
         # capacity-only chain value (:mod:`formulation.chains`) refutes most in under 1 ms
         lower = cand.value
-        if chains:
-            value = chain_value(compiled, cand.assign, best.makespan)
+        if chain_value is not None:
+            value = chain_value(cand.assign, best.makespan)
             if value >= best.makespan:
                 stats["chain_refuted"] = stats.get("chain_refuted", 0) + 1
                 k += 1
