@@ -14,8 +14,11 @@ Protocol (the full one is the default; ``--quick`` and the size flags shrink it)
   point: it is deterministic up to timing). Greedy dispatch is run once per instance.
 * **Runs**: ``--runs`` per point (default 10), seeds from :func:`heuristics.base.spawn_seeds`.
 * **Metrics**: ORE / ARE / WRE (SPEC section 7) against the best known objective (the best of
-  every run of this benchmark); gap of the best known to the best certified bound (the largest
-  CP-SAT bound of the runs); mean relative difference to greedy; a Wilcoxon signed-rank test
+  every run of this benchmark and of the instance's certified reference in the results stores
+  ``--references``, default :data:`REFERENCE_STORES`, matched by the compiled instance's
+  digest); gap of the best known and of each method's mean to the best certified bound (the
+  largest of the runs' CP-SAT bounds and the reference's bound); mean relative difference to
+  greedy; a Wilcoxon signed-rank test
   (scipy, two-sided) of ``ig``'s per-instance mean against each other method's, over the
   instances; anytime curves (best so far / best known - 1, mean over runs, per scenario).
 * **Warm-up**: before anything is timed, :func:`heuristics.warmup.warm_up` compiles (or loads)
@@ -73,11 +76,12 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root
 
 from easdst.compile import compile_instance  # noqa: E402
 from easdst.compiled import CompiledInstance  # noqa: E402
 from easdst.generate import generate  # noqa: E402
+from easdst.metrics import gap_to_bound, relative_errors  # noqa: E402
 from easdst.result import Result, Variant  # noqa: E402
 from easdst.solvers import solve  # noqa: E402
 from heuristics.base import spawn_seeds  # noqa: E402
@@ -113,16 +117,67 @@ class Case:
         return f"{self.scenario}-{self.size}-s{self.seed}"
 
 
+def case_of(scenario: str, size: int, seed: int) -> Case:
+    """The benchmark's instance: ``paper-a`` with M = size, ``paper-b`` with N = size (both at
+    the generator's default deadline slack, 2.0), or the validation case (``V``)."""
+    if scenario == "A":
+        inst = generate("paper-a", tasks=size, seed=seed)
+    elif scenario == "B":
+        inst = generate("paper-b", robots=size, seed=seed)
+    else:
+        inst = generate("paper-validation")
+    return Case(scenario, size, seed, compile_instance(inst))
+
+
 def cases(a_sizes: list[int], b_sizes: list[int], seeds: int, validation: bool) -> list[Case]:
-    out = []
-    for m in a_sizes:
-        for s in range(seeds):
-            out.append(Case("A", m, s, compile_instance(generate("paper-a", tasks=m, seed=s))))
-    for n in b_sizes:
-        for s in range(seeds):
-            out.append(Case("B", n, s, compile_instance(generate("paper-b", robots=n, seed=s))))
-    if validation:
-        out.append(Case("V", 50, 0, compile_instance(generate("paper-validation"))))
+    out = [case_of("A", m, s) for m in a_sizes for s in range(seeds)]
+    out += [case_of("B", n, s) for n in b_sizes for s in range(seeds)]
+    return out + ([case_of("V", 50, 0)] if validation else [])
+
+
+# --------------------------------------------------------------------------- references
+#: Stores whose references (``easdst bench``'s certified chain) are matched to this
+#: benchmark's instances by the digest of the compiled instance: Scenario A and the validation
+#: case are the studies' instances; Scenario B's (slack 2.0) are only in the last store
+#: (``bench/equal-time-refs.toml``). A store that is missing is skipped.
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE_STORES = [
+    ROOT / "results/study-a/results.sqlite",
+    ROOT / "results/study-validation/results.sqlite",
+    ROOT / "results/equal-time-full/references.sqlite",
+]
+VARIANT = Variant().label()  # every run of this benchmark: fixed sequences, full charging, EA
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A certified reference of one instance, from a results store."""
+
+    objective: int | None
+    bound: int | None
+    status: str
+    solver: str
+    store: str
+
+
+def references(names: list[str], stores: list[Path]) -> dict[str, Reference]:
+    """The stores' references of these instances (by digest; the first store that has one)."""
+    from easdst.bench.store import ResultStore
+
+    digests: dict[str, str] = {}
+    for name in names:
+        scenario, size, seed = _instance_key(name)
+        digests[case_of(scenario, size, int(seed[1:])).compiled.digest()] = name
+    out: dict[str, Reference] = {}
+    for path in stores:
+        if not path.is_file():
+            continue
+        store = ResultStore(path, must_exist=True, readonly=True)
+        ids = {r["instance"]: r["digest"] for r in store.instances()}
+        for (inst, variant), ref in store.references().items():
+            name = digests.get(ids.get(inst, ""))
+            if name and variant == VARIANT and name not in out:
+                out[name] = Reference(ref.objective, ref.bound, ref.status, ref.solver, str(path))
     return out
 
 
@@ -319,7 +374,7 @@ def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -
         return sum(float(r["minutes"]) for r in csv.DictReader(fh))
 
 
-def combine(shards: list[Path], out: Path) -> str:
+def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> str:
     """Merge the shard folders' ``runs.csv`` into ``out`` and write its ``summary.md``.
 
     The shards' protocols must agree but for ``shard``, and together hold every shard 0..N-1
@@ -342,7 +397,8 @@ def combine(shards: list[Path], out: Path) -> str:
             mine = [{"shard": label, **r} for r in csv.DictReader(fh)]
         sessions += mine
         totals.append(sum(float(r["minutes"]) for r in mine))
-        commands.append((d / "command.txt").read_text().strip())
+        cmd = d / "command.txt"  # written when a session starts (older runs: when it ended)
+        commands.append(cmd.read_text().strip() if cmd.is_file() else f"(shard {label}: ?)")
         free = d / "free-sequences.csv"
         if free.is_file():
             (out / "free-sequences.csv").write_bytes(free.read_bytes())
@@ -356,7 +412,7 @@ def combine(shards: list[Path], out: Path) -> str:
         + " min; every session's load: sessions.csv)"
     )
     (out / "command.txt").write_text("\n".join(commands) + "\n")
-    text = analyse(rows, out, command, max(totals), load)
+    text = analyse(rows, out, command, max(totals), load, stores=stores)
     (out / "summary.md").write_text(text)
     return text
 
@@ -434,12 +490,19 @@ def ratio_lines(rows: list[dict]) -> list[str]:
 
 
 def analyse(
-    rows: list[dict], out: Path, command: str, wall_min: float, load: str, warm: str = ""
+    rows: list[dict],
+    out: Path,
+    command: str,
+    wall_min: float,
+    load: str,
+    warm: str = "",
+    stores: list[Path] | None = None,
 ) -> str:
     from scipy.stats import wilcoxon
 
     inst = sorted({r["instance"] for r in rows}, key=_instance_key)
-    best_known = {
+    refs = references(inst, REFERENCE_STORES if stores is None else stores)
+    best_run = {
         i: min(
             _num(r["objective"])
             for r in rows
@@ -447,9 +510,14 @@ def analyse(
         )
         for i in inst
     }
+    best_known = {
+        i: min(x for x in (best_run[i], refs[i].objective if i in refs else None) if x)
+        for i in inst
+    }
     bound = {
         i: max(
-            (_num(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])),
+            [_num(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])]
+            + ([float(refs[i].bound)] if i in refs and refs[i].bound else []),
             default=None,
         )
         for i in inst
@@ -465,20 +533,31 @@ def analyse(
         "Time budgets are wall-clock on a shared 2-core machine: under load each run got less "
         "than one core, alike for every method." + (f" {warm}" if warm else ""),
         "",
-        "Reference = best known objective over every run of this benchmark; bound = largest "
-        "CP-SAT bound of its runs. ORE/ARE/WRE in % (SPEC section 7); 'vs greedy' = mean "
-        "relative difference of the method's runs to greedy dispatch; 'feas' = runs with a "
-        "feasible schedule / runs.",
+        "Best known = the best objective of every run of this benchmark and of the instance's "
+        "certified reference (`easdst bench`'s chain: ig, lbbd, the bound ladder; matched by "
+        "the compiled instance's digest in "
+        + ", ".join(f"`{p}`" for p in sorted({r.store for r in refs.values()}) or ["no store"])
+        + "); bound = the largest of the CP-SAT bounds of the runs and the reference's bound. "
+        "ORE/ARE/WRE in % (SPEC section 7) against the best known; 'gap' = mean over instances "
+        "of the gap of the method's mean to the bound, (mean - bound) / mean in %; 'vs greedy' "
+        "= mean relative difference of the method's runs to greedy dispatch; 'feas' = runs with "
+        "a feasible schedule / runs.",
         "",
         "## Instances",
         "",
-        "| instance | greedy | best known | bound | gap of best known to bound % |",
-        "|---|---|---|---|---|",
+        "| instance | greedy | best run | reference (status, solver) | best known | bound "
+        "| gap of best known to bound % |",
+        "|---|---|---|---|---|---|---|",
     ]
     for i in inst:
         b = bound[i]
-        gap = "" if b is None else f"{100 * (best_known[i] - b) / best_known[i]:.1f}"
-        lines.append(f"| {i} | {greedy.get(i)} | {best_known[i]:.0f} | {b or '-'} | {gap} |")
+        gap = "" if b is None else f"{gap_to_bound(best_known[i], b):.2f}"
+        ref = refs.get(i)
+        ref_text = f"{ref.objective} ({ref.status}, {ref.solver})" if ref else "-"
+        lines.append(
+            f"| {i} | {_fmt(greedy.get(i))} | {best_run[i]:.0f} | {ref_text} | {best_known[i]:.0f} "
+            f"| {_fmt(b)} | {gap} |"
+        )
     budgets = sorted(
         {(r["budget_kind"], float(r["budget"])) for r in rows if r["method"] != "greedy"}
     )
@@ -487,7 +566,7 @@ def analyse(
         methods = sorted({r["method"] for r in sel}, key=_method_key)
         label = f"{value:g} s per run" if kind == "seconds" else f"{value:.0e} decodes per run"
         lines += ["", f"## {label}", ""]
-        lines += _error_table(sel, methods, inst, best_known, greedy)
+        lines += _error_table(sel, methods, inst, best_known, bound, greedy)
         lines += ["", f"Wilcoxon signed-rank, ig against each method over instances ({label}):", ""]
         lines += _wilcoxon_table(sel, methods, inst, wilcoxon)
     lines += ["", "## ig against greedy dispatch", ""] + ratio_lines(rows)
@@ -495,6 +574,10 @@ def analyse(
     _anytime_plot(rows, best_known, out / "anytime.png")
     lines += ["", "![anytime curves](anytime.png)", ""]
     return "\n".join(lines) + "\n"
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.0f}"
 
 
 def _instance_key(name: str) -> tuple[str, int, str]:
@@ -515,28 +598,29 @@ def _per_instance(sel: list[dict], method: str, inst: list[str]) -> dict[str, li
     return out
 
 
-def _error_table(sel, methods, inst, best_known, greedy) -> list[str]:
+def _error_table(sel, methods, inst, best_known, bound, greedy) -> list[str]:
     lines = [
-        "| method | ORE % | ARE % | WRE % | vs greedy % | feas | mean runtime s | mean decodes |",
-        "|---|---|---|---|---|---|---|---|",
+        "| method | ORE % | ARE % | WRE % | gap % | vs greedy % | feas | mean runtime s "
+        "| mean decodes |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for m in methods:
-        ore, are, wre, vsg = [], [], [], []
+        errors, gaps, vsg = [], [], []
         runs = [r for r in sel if r["method"] == m]
         feas = sum(1 for r in runs if _num(r["objective"]) is not None)
         for i, vals in _per_instance(sel, m, inst).items():
             if not vals:
                 continue
-            ref = best_known[i]
-            ore.append(100 * (min(vals) - ref) / ref)
-            are.append(100 * (np.mean(vals) - ref) / ref)
-            wre.append(100 * (max(vals) - ref) / ref)
+            errors.append(relative_errors(vals, best_known[i]))
+            if bound[i]:
+                gaps.append(gap_to_bound(float(np.mean(vals)), bound[i]))
             if greedy.get(i):
                 vsg.append(100 * (np.mean(vals) - greedy[i]) / greedy[i])
         rt = np.mean([float(r["runtime_s"]) for r in runs]) if runs else float("nan")
         ev = [float(r["evaluations"]) for r in runs if _num(r["evaluations"]) is not None]
+        ore, are, wre = (np.mean([getattr(e, k) for e in errors]) for k in ("ore", "are", "wre"))
         lines.append(
-            f"| {m} | {np.mean(ore):.2f} | {np.mean(are):.2f} | {np.mean(wre):.2f} | "
+            f"| {m} | {ore:.2f} | {are:.2f} | {wre:.2f} | {np.mean(gaps):.2f} | "
             f"{np.mean(vsg):+.2f} | {feas}/{len(runs)} | {rt:.2f} | "
             f"{np.mean(ev) if ev else float('nan'):.3g} |"
         )
@@ -732,6 +816,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--quick", action="store_true", help="a one-minute slice (module docstring)")
     p.add_argument("--shard", help="K/N: run every N-th instance from the K-th (docstring)")
     p.add_argument("--combine", type=Path, nargs="+", help="merge these shard folders into OUT")
+    p.add_argument(
+        "--references", type=Path, nargs="*",
+        help="results stores whose certified references join the analysis (default: "
+        "REFERENCE_STORES; none with an empty list)",
+    )  # fmt: skip
     args = p.parse_args(argv)
     _shard(args.shard)
     if args.quick:
@@ -760,7 +849,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"free-sequence check: {(time.perf_counter() - t0) / 60:.1f} min, load {load0}")
         return
     if args.combine:
-        text = combine(args.combine, args.out)
+        text = combine(args.combine, args.out, args.references)
         print(text)
         return
     if args.analyse_only:
@@ -772,10 +861,13 @@ def main(argv: list[str] | None = None) -> None:
         wall_line = next(x for x in old if x.startswith("Wall time "))
         wall = float(wall_line.split()[2])
         load = wall_line.split("start / end: ")[1].split(". ")[0]
-        (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load))
+        (args.out / "summary.md").write_text(
+            analyse(rows, args.out, command, wall, load, stores=args.references)
+        )
         print((args.out / "summary.md").read_text())
         return
     else:
+        (args.out / "command.txt").write_text(command + "\n")
         took = warm_up()
         warm = "Numba warm-up before timing (not in any run): " + ", ".join(
             f"{k} {v:.1f} s" for k, v in took.items()
@@ -804,8 +896,8 @@ def main(argv: list[str] | None = None) -> None:
         wall = log_session(args.out, started, wall, load, len(rows))
         if args.resume:
             load += " (this session; every session's wall time and load: sessions.csv)"
-    (args.out / "command.txt").write_text(command + "\n")
-    (args.out / "summary.md").write_text(analyse(rows, args.out, command, wall, load, warm))
+    text = analyse(rows, args.out, command, wall, load, warm, args.references)
+    (args.out / "summary.md").write_text(text)
     if args.quick:
         print("\n".join(ratio_lines(rows)))
         print(f"{wall:.1f} min, load {load}; output in {args.out}")

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.equal_time import main
+from benchmarks.equal_time import VARIANT, case_of, main
+from easdst.bench.store import ReferenceRow, ResultStore
 
 TINY = ["--seconds", "0.05", "--decodes", "--runs", "1", "--seeds", "1", "--a-sizes", "10"]
 TINY += ["--b-sizes", "--no-validation", "--no-cpsat", "--methods", "ig"]
@@ -70,6 +71,35 @@ def test_shards_split_the_instances_and_combine_into_one_analysis(tmp_path: Path
     assert all(f"| {i} |" in summary for i in s0 | s1)
     with pytest.raises(SystemExit, match="K/N"):
         main([*args, "--out", str(tmp_path / "bad"), "--shard", "2"])
+
+
+def test_a_stored_reference_joins_by_digest_as_best_known_and_bound(tmp_path: Path):
+    main([*TINY, "--out", str(tmp_path), "--references"])  # no store: the runs alone
+    rows = _rows(tmp_path)
+    greedy = next(r["objective"] for r in rows if r["method"] == "greedy")
+    best = min(int(r["objective"]) for r in rows)
+    assert f"| A-10-s0 | {greedy} | {best} | - | {best} | - |  |" in _summary(tmp_path)
+    store = ResultStore(tmp_path / "refs.sqlite")
+    store.put_instance("mine", {"name": "mine", "digest": case_of("A", 10, 0).compiled.digest()})
+    store.put_instance("other", {"name": "other", "digest": "0" * 16})
+    store.put_reference(
+        ReferenceRow("mine", VARIANT, "aware", "lbbd", "optimal", best - 7, best - 7)
+    )
+    store.put_reference(ReferenceRow("mine", "fixed/EU", "unaware", "cpsat", "optimal", 1, 1))
+    store.put_reference(ReferenceRow("other", VARIANT, "aware", "lbbd", "optimal", 2, 2))
+    store.close()
+    refs = ["--references", str(tmp_path / "refs.sqlite")]
+    main([*TINY, "--out", str(tmp_path), "--analyse-only", *refs])
+    ref = best - 7  # better than every run: it is the best known, and its bound closes the gap
+    row = f"| A-10-s0 | {greedy} | {best} | {ref} (optimal, lbbd) | {ref} | {ref} | 0.00 |"
+    assert row in _summary(tmp_path)
+    ig = next(x for x in _summary(tmp_path).splitlines() if x.startswith("| ig |"))
+    ore, gap = float(ig.split("|")[2]), float(ig.split("|")[5])
+    assert ore == pytest.approx(100 * (best - ref) / ref, abs=0.005) and gap > 0
+
+
+def _summary(out: Path) -> str:
+    return (out / "summary.md").read_text()
 
 
 def test_a_pause_file_holds_the_run_between_runs_until_it_is_removed(tmp_path: Path):
