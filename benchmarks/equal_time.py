@@ -78,6 +78,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root
 
+from easdst.bench.stats import bootstrap_mean, holm, wilcoxon_paired  # noqa: E402
 from easdst.compile import compile_instance  # noqa: E402
 from easdst.compiled import CompiledInstance  # noqa: E402
 from easdst.generate import generate  # noqa: E402
@@ -498,8 +499,6 @@ def analyse(
     warm: str = "",
     stores: list[Path] | None = None,
 ) -> str:
-    from scipy.stats import wilcoxon
-
     inst = sorted({r["instance"] for r in rows}, key=_instance_key)
     refs = references(inst, REFERENCE_STORES if stores is None else stores)
     best_run = {
@@ -567,8 +566,10 @@ def analyse(
         label = f"{value:g} s per run" if kind == "seconds" else f"{value:.0e} decodes per run"
         lines += ["", f"## {label}", ""]
         lines += _error_table(sel, methods, inst, best_known, bound, greedy)
-        lines += ["", f"Wilcoxon signed-rank, ig against each method over instances ({label}):", ""]
-        lines += _wilcoxon_table(sel, methods, inst, wilcoxon)
+        lines += ["", f"ARE % by size ({label}; mean over the generator seeds):", ""]
+        lines += _are_by_size(sel, methods, inst, best_known)
+        lines += ["", f"ig against each method over instances ({label}):", ""]
+        lines += _wilcoxon_table(sel, methods, inst)
     lines += ["", "## ig against greedy dispatch", ""] + ratio_lines(rows)
     lines += ["", "## Must-show checks (issue 14)", ""] + _checks(rows, inst, greedy)
     _anytime_plot(rows, best_known, out / "anytime.png")
@@ -622,35 +623,57 @@ def _error_table(sel, methods, inst, best_known, bound, greedy) -> list[str]:
         lines.append(
             f"| {m} | {ore:.2f} | {are:.2f} | {wre:.2f} | {np.mean(gaps):.2f} | "
             f"{np.mean(vsg):+.2f} | {feas}/{len(runs)} | {rt:.2f} | "
-            f"{np.mean(ev) if ev else float('nan'):.3g} |"
+            f"{f'{np.mean(ev):.3g}' if ev else '-'} |"
         )
     return lines
 
 
-def _wilcoxon_table(sel, methods, inst, wilcoxon) -> list[str]:
+def _wilcoxon_table(sel, methods, inst) -> list[str]:
+    """ig against each method: per instance, the relative difference of the two means; its mean
+    over instances with a 95 % bootstrap interval, and a two-sided Wilcoxon signed-rank test of
+    it against 0 (:mod:`easdst.bench.stats`: Pratt's zeros, at least 5 instances), Holm-adjusted
+    over the methods of the table."""
     lines = [
-        "| ig vs | instances | ig better | median diff % | W | p |",
-        "|---|---|---|---|---|---|",
+        "| ig vs | instances | ig better | mean diff % [95 % CI] | median diff % | W | p "
+        "| p (Holm) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     ig = _per_instance(sel, "ig", inst)
+    rows, tests = [], []
     for m in methods:
-        if m == "ig":
-            continue
         other = _per_instance(sel, m, inst)
         pairs = [(np.mean(ig[i]), np.mean(other[i])) for i in inst if ig[i] and other[i]]
-        if not pairs:
+        if m == "ig" or not pairs:
             continue
-        a, b = np.array(pairs).T
-        diff = 100 * (a - b) / b
-        better = int((a < b).sum())
-        if np.all(diff == 0):
-            w, p = float("nan"), 1.0
-        else:
-            test = wilcoxon(a, b)
-            w, p = float(test.statistic), float(test.pvalue)
+        diff = [100 * (a - b) / b for a, b in pairs]
+        rows.append((m, len(pairs), sum(d < 0 for d in diff), bootstrap_mean(diff), diff))
+        tests.append(wilcoxon_paired(diff, [0.0] * len(diff), names=("ig", m)))
+    for (m, n, better, ci, diff), t in zip(rows, holm(tests), strict=True):
+        w = "-" if t.statistic is None else f"{t.statistic:.1f}"
+        p, ph = ("-", "-") if t.p is None else (f"{t.p:.2g}", f"{t.p_holm:.2g}")
+        note = f" ({t.note})" if t.note else ""
         lines.append(
-            f"| {m} | {len(pairs)} | {better} | {np.median(diff):+.2f} | {w:.1f} | {p:.2g} |"
+            f"| {m} | {n} | {better} | {ci.text()} | {np.median(diff):+.2f} | {w} | {p}{note} "
+            f"| {ph} |"
         )
+    return lines
+
+
+def _are_by_size(sel, methods, inst, best_known) -> list[str]:
+    """ARE (%) per method and instance size: the mean over the size's generator seeds."""
+    sizes = sorted({i.rsplit("-", 1)[0] for i in inst}, key=lambda g: _instance_key(g + "-s0"))
+    lines = ["| method | " + " | ".join(sizes) + " |", "|---" * (len(sizes) + 1) + "|"]
+    for m in methods:
+        per = _per_instance(sel, m, inst)
+        cells = []
+        for g in sizes:
+            are = [
+                relative_errors(v, best_known[i]).are
+                for i, v in per.items()
+                if v and i.startswith(g + "-")
+            ]
+            cells.append(f"{np.mean(are):.2f}" if are else "-")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 
 

@@ -140,3 +140,16 @@ def test_a_stopped_session_is_logged_and_keeps_its_finished_blocks(tmp_path: Pat
     with (tmp_path / "sessions.csv").open() as fh:
         (session,) = list(csv.DictReader(fh))
     assert int(session["rows_after"]) == len(kept) and "stopped" in session["load_start_end"]
+
+
+def test_ig_against_a_method_carries_a_bootstrap_interval_and_an_exact_wilcoxon_test():
+    from benchmarks.equal_time import _wilcoxon_table
+
+    inst = [f"A-20-s{k}" for k in range(6)]
+    rows = [{"instance": i, "method": "ig", "objective": "90"} for i in inst]
+    rows += [{"instance": i, "method": "ga", "objective": str(100 + k)} for k, i in enumerate(inst)]
+    line = _wilcoxon_table(rows, ["ig", "ga"], inst)[-1].split("|")
+    assert line[1:4] == [" ga ", " 6 ", " 6 "]  # six instances, ig better on all
+    assert line[4].strip().startswith("-") and "[" in line[4]  # mean difference and its CI
+    # six negative differences, no ties: the exact two-sided p is 2 / 2^6; Holm of one test
+    assert float(line[7]) == pytest.approx(2 / 64, rel=0.01) == float(line[8])
