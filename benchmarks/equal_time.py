@@ -178,7 +178,9 @@ def references(names: list[str], stores: list[Path]) -> dict[str, Reference]:
         for (inst, variant), ref in store.references().items():
             name = digests.get(ids.get(inst, ""))
             if name and variant == VARIANT and name not in out:
-                out[name] = Reference(ref.objective, ref.bound, ref.status, ref.solver, str(path))
+                shown = path.resolve()
+                shown = shown.relative_to(ROOT) if shown.is_relative_to(ROOT) else shown
+                out[name] = Reference(ref.objective, ref.bound, ref.status, ref.solver, str(shown))
     return out
 
 
