@@ -78,6 +78,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root
 
+from easdst.bench.reference import Reference  # noqa: E402
 from easdst.bench.stats import bootstrap_mean, holm, wilcoxon_paired  # noqa: E402
 from easdst.compile import compile_instance  # noqa: E402
 from easdst.compiled import CompiledInstance  # noqa: E402
@@ -151,36 +152,45 @@ VARIANT = Variant().label()  # every run of this benchmark: fixed sequences, ful
 
 
 @dataclass(frozen=True)
-class Reference:
-    """A certified reference of one instance, from a results store."""
+class StoredReference:
+    """The certified reference of one instance in a results store: ``easdst bench``'s
+    :func:`~easdst.bench.reference.true_reference` (the best of the chain and of every run of
+    the store; the best bound of the chain, the bound ladder and, the runs being EA, the EU
+    variant's), and the store it came from."""
 
-    objective: int | None
-    bound: int | None
-    status: str
-    solver: str
+    ref: Reference
     store: str
 
+    def text(self) -> str:
+        kind = "optimal" if self.ref.proven else "feasible"
+        return f"{self.ref.value:.0f} ({kind}; {self.ref.found_by}; {self.ref.bound_from})"
 
-def references(names: list[str], stores: list[Path]) -> dict[str, Reference]:
+
+def references(names: list[str], stores: list[Path]) -> dict[str, StoredReference]:
     """The stores' references of these instances (by digest; the first store that has one)."""
+    from easdst.bench.metrics import references_by_key, runs_frame
     from easdst.bench.store import ResultStore
 
     digests: dict[str, str] = {}
     for name in names:
         scenario, size, seed = _instance_key(name)
         digests[case_of(scenario, size, int(seed[1:])).compiled.digest()] = name
-    out: dict[str, Reference] = {}
+    out: dict[str, StoredReference] = {}
     for path in stores:
         if not path.is_file():
             continue
         store = ResultStore(path, must_exist=True, readonly=True)
-        ids = {r["instance"]: r["digest"] for r in store.instances()}
-        for (inst, variant), ref in store.references().items():
+        instances = store.instances()
+        ids = {r["instance"]: r["digest"] for r in instances}
+        table = references_by_key(
+            runs_frame(store.runs(), instances), store.references(), store.sources()
+        )
+        shown = path.resolve()
+        shown = shown.relative_to(ROOT) if shown.is_relative_to(ROOT) else shown
+        for (inst, variant), ref in table.items():
             name = digests.get(ids.get(inst, ""))
-            if name and variant == VARIANT and name not in out:
-                shown = path.resolve()
-                shown = shown.relative_to(ROOT) if shown.is_relative_to(ROOT) else shown
-                out[name] = Reference(ref.objective, ref.bound, ref.status, ref.solver, str(shown))
+            if name and variant == VARIANT and name not in out and ref.value is not None:
+                out[name] = StoredReference(ref, str(shown))
     return out
 
 
@@ -512,13 +522,13 @@ def analyse(
         for i in inst
     }
     best_known = {
-        i: min(x for x in (best_run[i], refs[i].objective if i in refs else None) if x)
+        i: min(x for x in (best_run[i], refs[i].ref.value if i in refs else None) if x)
         for i in inst
     }
     bound = {
         i: max(
             [_num(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])]
-            + ([float(refs[i].bound)] if i in refs and refs[i].bound else []),
+            + ([refs[i].ref.bound] if i in refs and refs[i].ref.bound else []),
             default=None,
         )
         for i in inst
@@ -535,8 +545,9 @@ def analyse(
         "than one core, alike for every method." + (f" {warm}" if warm else ""),
         "",
         "Best known = the best objective of every run of this benchmark and of the instance's "
-        "certified reference (`easdst bench`'s chain: ig, lbbd, the bound ladder; matched by "
-        "the compiled instance's digest in "
+        "certified reference (`easdst bench`'s: the best of its chain, ig then lbbd, and of "
+        "every run of its store; its bound the best of lbbd, the bound ladder and the EU "
+        "variant's, a relaxation; matched by the compiled instance's digest in "
         + ", ".join(f"`{p}`" for p in sorted({r.store for r in refs.values()}) or ["no store"])
         + "); bound = the largest of the CP-SAT bounds of the runs and the reference's bound. "
         "ORE/ARE/WRE in % (SPEC section 7) against the best known; 'gap' = mean over instances "
@@ -546,7 +557,8 @@ def analyse(
         "",
         "## Instances",
         "",
-        "| instance | greedy | best run | reference (status, solver) | best known | bound "
+        "| instance | greedy | best run | reference (status; found by; bound from) | best known "
+        "| bound "
         "| gap of best known to bound % |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -554,7 +566,7 @@ def analyse(
         b = bound[i]
         gap = "" if b is None else f"{gap_to_bound(best_known[i], b):.2f}"
         ref = refs.get(i)
-        ref_text = f"{ref.objective} ({ref.status}, {ref.solver})" if ref else "-"
+        ref_text = ref.text() if ref else "-"
         lines.append(
             f"| {i} | {_fmt(greedy.get(i))} | {best_run[i]:.0f} | {ref_text} | {best_known[i]:.0f} "
             f"| {_fmt(b)} | {gap} |"

@@ -82,17 +82,16 @@ def test_a_stored_reference_joins_by_digest_as_best_known_and_bound(tmp_path: Pa
     store = ResultStore(tmp_path / "refs.sqlite")
     store.put_instance("mine", {"name": "mine", "digest": case_of("A", 10, 0).compiled.digest()})
     store.put_instance("other", {"name": "other", "digest": "0" * 16})
-    store.put_reference(
-        ReferenceRow("mine", VARIANT, "aware", "lbbd", "optimal", best - 7, best - 7)
-    )
-    store.put_reference(ReferenceRow("mine", "fixed/EU", "unaware", "cpsat", "optimal", 1, 1))
+    ref = best - 7  # better than every run: it is the best known
+    store.put_reference(ReferenceRow("mine", VARIANT, "aware", "lbbd", "feasible", ref, ref - 30))
+    # the EU variant's bound holds for EA (a relaxation): here it closes the gap
+    store.put_reference(ReferenceRow("mine", "fixed/EU", "unaware", "cpsat", "optimal", ref, ref))
     store.put_reference(ReferenceRow("other", VARIANT, "aware", "lbbd", "optimal", 2, 2))
     store.close()
     refs = ["--references", str(tmp_path / "refs.sqlite")]
     main([*TINY, "--out", str(tmp_path), "--analyse-only", *refs])
-    ref = best - 7  # better than every run: it is the best known, and its bound closes the gap
-    row = f"| A-10-s0 | {greedy} | {best} | {ref} (optimal, lbbd) | {ref} | {ref} | 0.00 |"
-    assert row in _summary(tmp_path)
+    text = f"{ref} (optimal; lbbd; EU cpsat)"
+    assert f"| A-10-s0 | {greedy} | {best} | {text} | {ref} | {ref} | 0.00 |" in _summary(tmp_path)
     ig = next(x for x in _summary(tmp_path).splitlines() if x.startswith("| ig |"))
     ore, gap = float(ig.split("|")[2]), float(ig.split("|")[5])
     assert ore == pytest.approx(100 * (best - ref) / ref, abs=0.005) and gap > 0
