@@ -43,9 +43,10 @@ Full protocol (10-12 CPU-hours on one core, measured on its first instance)::
 It need not run in one go: ``runs.csv`` is rewritten after every budget of an instance (a kill
 loses at most the budget in progress), and the same command with ``--resume`` skips the
 instance-budget blocks already in it (the protocol, recorded in ``protocol.json``, must be the
-same); each session's wall time (less the time held by ``PAUSE``) and load are appended to
-``sessions.csv``, also when it is stopped by Ctrl-C or ``kill``, and the summary reports their
-sum.
+same; within a block, only the methods without rows run, and ``--rerun METHOD ...`` drops a
+method's rows first, e.g. after a fix to that solver); each session's wall time (less the time
+held by ``PAUSE``) and load are appended to ``sessions.csv``, also when it is stopped by Ctrl-C
+or ``kill``, and the summary reports their sum.
 
 Nor on one core: ``--shard K/N`` runs every N-th instance from the K-th (K = 0..N-1), one
 process per core, each into its own ``--out``; ``--combine DIR ...`` then merges the shards'
@@ -309,33 +310,45 @@ def done_rows(args: argparse.Namespace, out: Path) -> list[dict]:
 
 def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
     """Every instance and budget in turn; ``runs.csv`` is rewritten after each block (a kill
-    loses at most the block in progress; ``--resume`` skips the blocks already there)."""
+    loses at most the block in progress). ``--resume`` runs, in each instance-budget block,
+    only the methods that have no rows there; ``--rerun METHOD ...`` first drops the rows of
+    those methods (``ig`` with ``cpsat-ig``, which starts from ig's schedule of run 0), so
+    that they run again, e.g. after a fix to one solver (``sessions.csv`` logs the session)."""
     rows: list[dict] = done_rows(args, out)
-    done = {_block(r) for r in rows}
+    rerun = set(args.rerun or [])
+    if "ig" in rerun:
+        rerun.add("cpsat-ig")
+    rows = [r for r in rows if r["method"] not in rerun]
+    done = {(*_block(r), r["method"]) for r in rows}
     budgets = [("seconds", s) for s in args.seconds] + [("decodes", d) for d in args.decodes]
     all_cases = selected_cases(args)
-    methods = args.methods
     seeds = spawn_seeds(2026, args.runs)
     t_start = time.perf_counter()
     for ci, case in enumerate(all_cases):
-        todo = [b for b in budgets if (case.name, b[0], float(b[1])) not in done]
+        todo = {b: _todo(args, done, case.name, b) for b in budgets}
+        todo = {b: ms for b, ms in todo.items() if ms}
         if not todo:
             print(f"[{ci + 1}/{len(all_cases)}] {case.name} in runs.csv, skipped", flush=True)
             continue
         greedy = solve(case.compiled, "greedy")  # deterministic: the same on a resume
-        if (case.name, "seconds", 0.0) not in done:
+        if (case.name, "seconds", 0.0, "greedy") not in done:
             rows.append(row_of(case, "greedy", ("seconds", 0.0), 0, greedy))
-        for budget in todo:
+        for budget, methods in todo.items():
+            key = (case.name, budget[0], float(budget[1]))  # a method run here replaces its rows
+            rows = [r for r in rows if not (_block(r) == key and r["method"] in methods)]
             ig_runs = []
-            for method in methods:
+            for method in [m for m in args.methods if m in methods]:
                 for k in range(args.runs):
                     wait_while_paused(out)
                     res = run_heuristic(case, method, budget, seeds[k])
                     rows.append(row_of(case, method, budget, k, res))
                     if method == "ig":
                         ig_runs.append(res)
-            if budget[0] == "seconds" and not args.no_cpsat and ig_runs:
-                for method, warm in (("cpsat-greedy", greedy), ("cpsat-ig", ig_runs[0])):
+            for method, warm in (
+                ("cpsat-greedy", greedy),
+                ("cpsat-ig", ig_runs[0] if ig_runs else None),
+            ):
+                if method in methods and warm is not None:
                     wait_while_paused(out)
                     res = run_heuristic(case, "cpsat", budget, 0, warm=warm)
                     rows.append(row_of(case, method, budget, 0, res))
@@ -343,6 +356,18 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict]:
         took = time.perf_counter() - t_start
         print(f"[{ci + 1}/{len(all_cases)}] {case.name} done, {took / 60:.1f} min", flush=True)
     return rows
+
+
+def _todo(args: argparse.Namespace, done: set, name: str, budget: tuple[str, float]) -> set:
+    """The methods of one instance-budget block that have no rows yet (CP-SAT: wall-time
+    budgets only, and hinted with ig's schedule only when ig runs in the block too)."""
+    key = (name, budget[0], float(budget[1]))
+    methods = {m for m in args.methods if (*key, m) not in done}
+    if budget[0] == "seconds" and not args.no_cpsat and "ig" in args.methods:
+        methods |= {m for m in ("cpsat-greedy", "cpsat-ig") if (*key, m) not in done}
+        if "cpsat-ig" in methods:
+            methods.add("ig")  # its run 0 is the hint; its rows are replaced
+    return methods
 
 
 #: Seconds this process has waited on ``PAUSE`` (left out of the session's wall time).
@@ -847,6 +872,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--free-check", action="store_true", help="also the free-sequence table")
     p.add_argument("--analyse-only", action="store_true", help="re-read runs.csv")
     p.add_argument("--resume", action="store_true", help="skip the blocks already in OUT/runs.csv")
+    p.add_argument(
+        "--rerun", nargs="+", choices=METHODS, metavar="METHOD",
+        help="with --resume: drop these methods' rows and run them again (ig: with cpsat-ig)",
+    )  # fmt: skip
     p.add_argument("--free-only", action="store_true", help="only the free-sequence table")
     p.add_argument("--tune", action="store_true", help="only ig's acceptance rules")
     p.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)
@@ -916,17 +945,19 @@ def main(argv: list[str] | None = None) -> None:
             rows = [{k: str(v) for k, v in r.items()} for r in run_all(args, args.out)]
             if args.free_check and _shard(args.shard)[0] == 0:
                 _write_csv(args.out / "free-sequences.csv", free_check(args))
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, Exception) as stop:
             if not args.quick:  # the blocks written so far stay; log this session's time
                 kept = 0
                 if (args.out / "runs.csv").is_file():
                     with (args.out / "runs.csv").open() as fh:
                         kept = sum(1 for _ in csv.DictReader(fh))
                 minutes = (time.perf_counter() - t0 - _PAUSED[0]) / 60
-                stopped = f"{load0} / stopped"
-                log_session(args.out, started, minutes, stopped, kept)
-                print(f"stopped: {kept} rows kept, {minutes:.1f} min logged", flush=True)
-            raise SystemExit(130) from None
+                how = "stopped" if isinstance(stop, KeyboardInterrupt) else "failed"
+                log_session(args.out, started, minutes, f"{load0} / {how}", kept)
+                print(f"{how}: {kept} rows kept, {minutes:.1f} min logged", flush=True)
+            if isinstance(stop, KeyboardInterrupt):
+                raise SystemExit(130) from None
+            raise
     wall = (time.perf_counter() - t0 - _PAUSED[0]) / 60
     load = f"{load0} / " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
     if not args.quick:

@@ -749,6 +749,25 @@ def _undo(k0, rec, cur):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _restart(k0, o, order, inst, flags):  # pragma: no cover - compiled
+    """Where to decode from when task ``o`` joins or leaves the solution at position ``k0``.
+
+    With the wait repair (Eq 17) a task waits when it is the last of its order and every
+    earlier order is complete, which depends on the tasks still to come: when ``o`` joins or
+    leaves order m, the records of the earlier positions of order m and of every later order
+    no longer hold, so the decode starts at the first of them. (A relocation or swap keeps the
+    set of tasks: its records before the first changed position hold.)"""
+    if not (flags[2] and inst[15]):
+        return k0
+    order_of = inst[13]
+    m = order_of[o]
+    for k in range(k0):
+        if order_of[order[k]] >= m:
+            return k
+    return k0
+
+
+@njit(cache=True)
 def _begin(
     seed, assign, order, inst, flags, work, rec, cur, score, count, end, late
 ):  # pragma: no cover
@@ -803,9 +822,10 @@ def _targets(order, assign, r, a, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count, skip_robot, cand):
-    # pragma: no cover - compiled
-    """Best and second-best robot (and position) for task o, which is out (assign[o] = -1).
+def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count, skip_robot, cand,
+                 joins):  # pragma: no cover - compiled  # fmt: skip
+    """Best and second-best robot (and position) for task o, which is out (assign[o] = -1);
+    ``joins``: o is out in the records too (recreate), not only for this call (relocate).
 
     Returns (best_pen, best_sec, best_r, best_b, second_pen); the solution is left unchanged.
     """
@@ -829,7 +849,10 @@ def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count
             if b != a:
                 _move(order, pos, a, b)
             assign[o] = r
-            pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+            k0 = min(a, b)
+            if joins:
+                k0 = _restart(k0, o, order, inst, flags)
+            pen, sec, k0, placed = _decode(k0, assign, order, inst, flags, work, rec, count)
             _undo(k0, rec, cur)
             assign[o] = -1
             if b != a:
@@ -847,13 +870,14 @@ def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count
 
 @njit(cache=True)
 def _apply(
-    o, r, b, assign, order, pos, inst, flags, work, rec, cur, end, count
+    o, r, b, assign, order, pos, inst, flags, work, rec, cur, end, count, joins
 ):  # pragma: no cover
     a = pos[o]
     if b != a:
         _move(order, pos, a, b)
     assign[o] = r
-    pen, sec, k0, placed = _decode(min(a, b), assign, order, inst, flags, work, rec, count)
+    k0 = _restart(min(a, b), o, order, inst, flags) if joins else min(a, b)
+    pen, sec, k0, placed = _decode(k0, assign, order, inst, flags, work, rec, count)
     _keep(k0, placed, work, rec, cur, end, count)
     return pen, sec
 
@@ -861,7 +885,8 @@ def _apply(
 @njit(cache=True)
 def _remove(o, assign, order, pos, inst, flags, work, rec, cur, end, count):  # pragma: no cover
     assign[o] = -1
-    pen, sec, k0, placed = _decode(pos[o], assign, order, inst, flags, work, rec, count)
+    k0 = _restart(pos[o], o, order, inst, flags)
+    pen, sec, k0, placed = _decode(k0, assign, order, inst, flags, work, rec, count)
     _keep(k0, placed, work, rec, cur, end, count)
     return pen, sec
 
@@ -921,18 +946,20 @@ def _recreate(removed, n, regret, assign, order, pos, free, inst, flags, work, r
         if regret:
             best_regret = -1.0
             for i in range(k):
-                bp, bs, br, bb, second = _insert_best(
-                    left[i], assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
-                )
+                bp, bs, br, bb, second = _insert_best(left[i], assign, order, pos, free, inst,
+                                                      flags, work, rec, cur, count, -1, cand,
+                                                      True)  # fmt: skip
                 gap = second - bp if second < np.inf else 1e300
                 if gap > best_regret:
                     best_regret = gap
                     pick = i
         o = left[pick]
         bp, bs, br, bb, second = _insert_best(
-            o, assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand
+            o, assign, order, pos, free, inst, flags, work, rec, cur, count, -1, cand, True
         )
-        pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur, end, count)
+        pen, sec = _apply(
+            o, br, bb, assign, order, pos, inst, flags, work, rec, cur, end, count, True
+        )
         left[pick] = left[k - 1]
         k -= 1
     return pen, sec
@@ -951,12 +978,12 @@ def _local_search(rounds, assign, order, pos, free, inst, flags, work, rec, cur,
             o = own[i]
             assign[o] = -1
             bp, bs, br, bb, second = _insert_best(
-                o, assign, order, pos, free, inst, flags, work, rec, cur, count, crit, cand
+                o, assign, order, pos, free, inst, flags, work, rec, cur, count, crit, cand, False
             )
             assign[o] = crit
             if br >= 0 and _better(bp, bs, pen, sec):
                 pen, sec = _apply(o, br, bb, assign, order, pos, inst, flags, work, rec, cur,
-                                  end, count)  # fmt: skip
+                                  end, count, False)  # fmt: skip
                 improved = True
                 break
         if improved:

@@ -117,28 +117,32 @@ def test_a_pause_file_holds_the_run_between_runs_until_it_is_removed(tmp_path: P
     assert not waiter.is_alive()
 
 
-def test_a_stopped_session_is_logged_and_keeps_its_finished_blocks(tmp_path: Path, monkeypatch):
+@pytest.mark.parametrize(
+    ("stop", "logged"), [(KeyboardInterrupt, "stopped"), (RuntimeError, "failed")]
+)
+def test_a_stopped_or_failed_session_is_logged_and_keeps_its_finished_blocks(
+    tmp_path: Path, monkeypatch, stop, logged
+):
     import benchmarks.equal_time as et
 
     real = et.run_heuristic
-    calls = []
 
     def stop_in_the_second_block(case, method, budget, seed, warm=None):
-        calls.append(budget)
         if budget == ("seconds", 0.1):
-            raise KeyboardInterrupt  # as SIGTERM does (it raises KeyboardInterrupt)
+            raise stop  # KeyboardInterrupt: as SIGTERM does; RuntimeError: a solver's bug
         return real(case, method, budget, seed, warm)
 
     monkeypatch.setattr(et, "run_heuristic", stop_in_the_second_block)
     two = [*TINY[:1], "0.05", "0.1", *TINY[2:]]
-    with pytest.raises(SystemExit) as stop:
+    with pytest.raises(SystemExit if stop is KeyboardInterrupt else stop) as raised:
         main([*two, "--out", str(tmp_path)])
-    assert stop.value.code == 130
+    if stop is KeyboardInterrupt:
+        assert raised.value.code == 130
     kept = _rows(tmp_path)
     assert {float(r["budget"]) for r in kept if r["method"] == "ig"} == {0.05}
     with (tmp_path / "sessions.csv").open() as fh:
         (session,) = list(csv.DictReader(fh))
-    assert int(session["rows_after"]) == len(kept) and "stopped" in session["load_start_end"]
+    assert int(session["rows_after"]) == len(kept) and logged in session["load_start_end"]
 
 
 def test_ig_against_a_method_carries_a_bootstrap_interval_and_an_exact_wilcoxon_test():
@@ -152,3 +156,29 @@ def test_ig_against_a_method_carries_a_bootstrap_interval_and_an_exact_wilcoxon_
     assert line[4].strip().startswith("-") and "[" in line[4]  # mean difference and its CI
     # six negative differences, no ties: the exact two-sided p is 2 / 2^6; Holm of one test
     assert float(line[7]) == pytest.approx(2 / 64, rel=0.01) == float(line[8])
+
+
+def test_rerun_replaces_one_methods_rows_and_keeps_the_others(tmp_path: Path):
+    two = [*TINY[:-1], "ig", "apso-tuned"]
+    main([*two, "--out", str(tmp_path)])
+    before = _rows(tmp_path)
+    main([*two, "--out", str(tmp_path), "--resume", "--rerun", "ig"])
+    after = _rows(tmp_path)
+    kept = [r for r in before if r["method"] != "ig"]
+    assert [r for r in after if r["method"] != "ig"] == kept  # not rerun, not lost
+    assert sorted(r["run"] for r in after if r["method"] == "ig") == ["0"]  # once, not twice
+    assert len(after) == len(before)
+
+
+def test_a_block_without_cpsat_ig_reruns_ig_whose_schedule_is_its_hint():
+    from argparse import Namespace
+
+    from benchmarks.equal_time import METHODS, _todo
+
+    args = Namespace(methods=METHODS, no_cpsat=False)
+    block = ("A-20-s0", "seconds", 1.0)
+    done = {(*block, m) for m in [*METHODS, "cpsat-greedy"]}
+    assert _todo(args, done, "A-20-s0", ("seconds", 1.0)) == {"cpsat-ig", "ig"}
+    assert _todo(args, done | {(*block, "cpsat-ig")}, "A-20-s0", ("seconds", 1.0)) == set()
+    decodes = {("A-20-s0", "decodes", 1e5, m) for m in METHODS}  # no CP-SAT at decode budgets
+    assert _todo(args, decodes, "A-20-s0", ("decodes", 1e5)) == set()

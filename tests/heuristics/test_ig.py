@@ -154,3 +154,38 @@ def test_ig_with_dp_charging_reaches_the_proven_fixed_sequence_optimum_in_95_per
             runs += 1
             hits += solve(ci, "ig", seed=seed, params=BUDGET).objective == optimum
     assert hits >= 0.95 * runs, f"{hits} of {runs}"
+
+
+@pytest.mark.parametrize(("free", "seed"), [(False, 1), (False, 4), (True, 4)])
+def test_every_ig_proposal_scores_what_a_full_decode_of_it_gives_under_the_wait_repair(free, seed):
+    """The moves re-decode from the first changed position: the records before it must hold.
+    A task that joins or leaves an order changes whether earlier tasks are the last of their
+    order (the wait repair, Eq 17), so those records do not. Before the fix ig scored some
+    proposals below their decode (with these seeds from iteration 96 and 64 on, fixed
+    sequences; in the equal-time benchmark a ScheduleBug on paper-b N = 6: 19841 against
+    19895 ds)."""
+    from easdst.options import SolveOptions
+    from heuristics import ig
+
+    ci = compile_instance(generate("paper-a", tasks=40, seed=0))
+    assert ci.ordered_orders
+    p = ig.parse_params({})
+    flags = (True, 1.0, True, False)
+    state, scratch = ig.Search(ci, flags, free), ig.Search(ci, flags, free)
+    assign, order = ig._start(ci, SolveOptions(variant=Variant()), p, free)
+    state.begin(assign, order, ig._temperature(ci, p), p, seed)
+    settings = np.array([p.ruin_min, p.ruin_max, 0, p.ls_rounds, int(free)], dtype=np.int64)
+    wrong = []
+    for it in range(150):
+        pen, sec = ig._propose(settings, state.assign, state.order, state.pos, state.inst,
+                               state.flags, state.work, state.rec, state.cur, state.count,
+                               state.end, state.near, state.cand, state.removed, *state.keep)  # fmt: skip
+        scratch.count[3] = 0  # decode from scratch, on other arrays
+        full = ig._decode(0, state.assign, state.order, scratch.inst, flags, scratch.work,
+                          scratch.rec, scratch.count)[:2]  # fmt: skip
+        if (pen, sec) != full:
+            wrong.append((it, pen, full[0]))
+        ig._settle(0, pen, sec, state.assign, state.order, state.pos, state.rec, state.cur,
+                   state.score, state.count, state.end, state.late, state.best_assign,
+                   state.best_order, *state.keep)  # fmt: skip
+    assert not wrong
