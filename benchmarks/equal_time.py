@@ -616,6 +616,11 @@ def analyse(
     return "\n".join(lines) + "\n"
 
 
+def _mean(xs: list[float]) -> float:
+    """The mean, NaN for no values (a method without a feasible run in a table)."""
+    return float(np.mean(xs)) if xs else float("nan")
+
+
 def _fmt(x: float | None) -> str:
     return "-" if x is None else f"{x:.0f}"
 
@@ -658,10 +663,10 @@ def _error_table(sel, methods, inst, best_known, bound, greedy) -> list[str]:
                 vsg.append(100 * (np.mean(vals) - greedy[i]) / greedy[i])
         rt = np.mean([float(r["runtime_s"]) for r in runs]) if runs else float("nan")
         ev = [float(r["evaluations"]) for r in runs if _num(r["evaluations"]) is not None]
-        ore, are, wre = (np.mean([getattr(e, k) for e in errors]) for k in ("ore", "are", "wre"))
+        ore, are, wre = (_mean([getattr(e, k) for e in errors]) for k in ("ore", "are", "wre"))
         lines.append(
-            f"| {m} | {ore:.2f} | {are:.2f} | {wre:.2f} | {np.mean(gaps):.2f} | "
-            f"{np.mean(vsg):+.2f} | {feas}/{len(runs)} | {rt:.2f} | "
+            f"| {m} | {ore:.2f} | {are:.2f} | {wre:.2f} | {_mean(gaps):.2f} | "
+            f"{_mean(vsg):+.2f} | {feas}/{len(runs)} | {rt:.2f} | "
             f"{f'{np.mean(ev):.3g}' if ev else '-'} |"
         )
     return lines
