@@ -51,7 +51,9 @@ or ``kill``, and the summary reports their sum.
 Nor on one core: ``--shard K/N`` runs every N-th instance from the K-th (K = 0..N-1), one
 process per core, each into its own ``--out``; ``--combine DIR ...`` then merges the shards'
 ``runs.csv`` (the protocols must agree but for the shard) into ``--out`` and analyses them
-(the best known is taken over every shard, as over one run). The free-sequence table runs in
+(the best known is taken over every shard, as over one run); while shards are unfinished it
+writes only an interim ``summary.md`` of the instances whose every block is done, headed as
+such. The free-sequence table runs in
 shard 0 only. On a shared machine, a file ``OUT/PAUSE`` holds the run between two runs (none
 is cut; nothing is timed while it waits) until the file is removed::
 
@@ -440,9 +442,14 @@ def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> 
         free = d / "free-sequences.csv"
         if free.is_file():
             (out / "free-sequences.csv").write_bytes(free.read_bytes())
-    _write_csv(out / "runs.csv", rows)
-    _write_csv(out / "sessions.csv", sessions)
-    (out / "protocol.json").write_text(json.dumps(protocols[0], indent=1) + "\n")
+    complete, expected = _complete(rows, protocols[0])
+    interim = len(complete) < expected
+    if interim:  # the shards' files are the data; here only the analysis of what is done
+        rows = [r for r in rows if r["instance"] in complete]
+    else:
+        _write_csv(out / "runs.csv", rows)
+        _write_csv(out / "sessions.csv", sessions)
+        (out / "protocol.json").write_text(json.dumps(protocols[0], indent=1) + "\n")
     command = " ; ".join(commands)
     load = (
         f"{len(shards)} shards side by side, one process each (shard totals "
@@ -451,8 +458,32 @@ def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> 
     )
     (out / "command.txt").write_text("\n".join(commands) + "\n")
     text = analyse(rows, out, command, max(totals), load, stores=stores)
+    if interim:
+        text = (
+            f"**Interim, not the result**: the {len(complete)} of {expected} instances whose "
+            f"every block is done ({', '.join(sorted(complete, key=_instance_key))}); the wall "
+            "time is the longer shard's so far. The runs are in the shards' `runs.csv`.\n\n" + text
+        )
     (out / "summary.md").write_text(text)
     return text
+
+
+def _complete(rows: list[dict], protocol: dict[str, Any]) -> tuple[set[str], int]:
+    """The instances with every (budget, method) of the protocol in ``rows``, and how many
+    instances the protocol has."""
+    methods = list(protocol["methods"])
+    need = {("decodes", float(d), m) for d in protocol["decodes"] for m in methods}
+    wall = methods + (["cpsat-greedy", "cpsat-ig"] if protocol["cpsat"] and "ig" in methods else [])
+    need |= {("seconds", float(t), m) for t in protocol["seconds"] for m in wall}
+    need.add(("seconds", 0.0, "greedy"))
+    have: dict[str, set] = {}
+    for r in rows:
+        have.setdefault(r["instance"], set()).add(
+            (r["budget_kind"], float(r["budget"]), r["method"])
+        )
+    sizes = len(protocol["a_sizes"]) + len(protocol["b_sizes"])
+    expected = sizes * protocol["seeds"] + int(protocol["validation"])
+    return {i for i, got in have.items() if need <= got}, expected
 
 
 def free_check(args: argparse.Namespace) -> list[dict]:

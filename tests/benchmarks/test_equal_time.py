@@ -69,8 +69,20 @@ def test_shards_split_the_instances_and_combine_into_one_analysis(tmp_path: Path
     assert {r["instance"] for r in _rows(tmp_path / "all")} == s0 | s1
     summary = (tmp_path / "all" / "summary.md").read_text()
     assert all(f"| {i} |" in summary for i in s0 | s1)
+    assert "Interim" not in summary
     with pytest.raises(SystemExit, match="K/N"):
         main([*args, "--out", str(tmp_path / "bad"), "--shard", "2"])
+    # a shard still running: its unfinished instance is left out, and the summary says so
+    rows = [r for r in _rows(tmp_path / "s0") if r["instance"] != "A-20-s0" or r["method"] != "ig"]
+    with (tmp_path / "s0" / "runs.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    main(["--out", str(tmp_path / "part"), "--combine", str(tmp_path / "s0"), str(tmp_path / "s1")])
+    summary = (tmp_path / "part" / "summary.md").read_text()
+    assert summary.startswith("**Interim, not the result**: the 2 of 3 instances")
+    assert "| A-20-s0 |" not in summary and "| A-15-s0 |" in summary
+    assert not (tmp_path / "part" / "runs.csv").exists()  # the shards hold the data
 
 
 def test_a_stored_reference_joins_by_digest_as_best_known_and_bound(tmp_path: Path):
