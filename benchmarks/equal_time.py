@@ -471,19 +471,19 @@ def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> 
 def _complete(rows: list[dict], protocol: dict[str, Any]) -> tuple[set[str], int]:
     """The instances with every (budget, method) of the protocol in ``rows``, and how many
     instances the protocol has."""
-    methods = list(protocol["methods"])
-    need = {("decodes", float(d), m) for d in protocol["decodes"] for m in methods}
-    wall = methods + (["cpsat-greedy", "cpsat-ig"] if protocol["cpsat"] and "ig" in methods else [])
-    need |= {("seconds", float(t), m) for t in protocol["seconds"] for m in wall}
-    need.add(("seconds", 0.0, "greedy"))
-    have: dict[str, set] = {}
-    for r in rows:
-        have.setdefault(r["instance"], set()).add(
-            (r["budget_kind"], float(r["budget"]), r["method"])
-        )
+    args = argparse.Namespace(methods=protocol["methods"], no_cpsat=not protocol["cpsat"])
+    budgets = [("seconds", float(t)) for t in protocol["seconds"]]
+    budgets += [("decodes", float(d)) for d in protocol["decodes"]]
+    done = {(*_block(r), r["method"]) for r in rows}
     sizes = len(protocol["a_sizes"]) + len(protocol["b_sizes"])
     expected = sizes * protocol["seeds"] + int(protocol["validation"])
-    return {i for i, got in have.items() if need <= got}, expected
+    complete = {
+        i
+        for i in {r["instance"] for r in rows}
+        if (i, "seconds", 0.0, "greedy") in done
+        and not any(_todo(args, done, i, b) for b in budgets)
+    }
+    return complete, expected
 
 
 def free_check(args: argparse.Namespace) -> list[dict]:
@@ -747,7 +747,7 @@ def _are_by_size(sel, methods, inst, best_known) -> list[str]:
                 for i, v in per.items()
                 if v and i.startswith(g + "-")
             ]
-            cells.append(f"{np.mean(are):.2f}" if are else "-")
+            cells.append(f"{_mean(are):.2f}" if are else "-")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 

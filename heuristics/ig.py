@@ -837,6 +837,8 @@ def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count
     first = np.inf  # the two lowest per-robot penalties (regret-2)
     second = np.inf
     a = pos[o]
+    # the entries before min(a, b) are the same for every trial move: scan them once
+    start = _restart(a, o, order, inst, flags) if joins else a
     for r in range(n_robots):
         if r == skip_robot:
             continue
@@ -849,10 +851,8 @@ def _insert_best(o, assign, order, pos, free, inst, flags, work, rec, cur, count
             if b != a:
                 _move(order, pos, a, b)
             assign[o] = r
-            k0 = min(a, b)
-            if joins:
-                k0 = _restart(k0, o, order, inst, flags)
-            pen, sec, k0, placed = _decode(k0, assign, order, inst, flags, work, rec, count)
+            pen, sec, k0, placed = _decode(min(start, b), assign, order, inst, flags, work, rec,
+                                           count)  # fmt: skip
             _undo(k0, rec, cur)
             assign[o] = -1
             if b != a:
