@@ -642,6 +642,7 @@ def analyse(
         lines += _wilcoxon_table(sel, methods, inst)
     lines += ["", "## ig against greedy dispatch", ""] + ratio_lines(rows)
     lines += ["", "## Must-show checks (issue 14)", ""] + _checks(rows, inst, greedy)
+    lines += _free_check_lines(out / "free-sequences.csv")
     _anytime_plot(rows, best_known, out / "anytime.png")
     lines += ["", "![anytime curves](anytime.png)", ""]
     return "\n".join(lines) + "\n"
@@ -786,6 +787,29 @@ def _checks(rows, inst, greedy) -> list[str]:
             bad.append(f"{i} (ig mean {np.mean(ig[i]):.0f}, best other run {min(others):.0f})")
     lines.append("- met on every instance" if not bad else "- NOT met on: " + "; ".join(bad))
     return lines
+
+
+def _free_check_lines(path: Path) -> list[str]:
+    """The free-sequence must-show, from ``--free-check``'s table when this run has one."""
+    if not path.is_file():
+        return []
+    with path.open() as fh:
+        table = list(csv.DictReader(fh))
+    cases = sorted({r["instance"] for r in table}, key=_instance_key)
+    bad = sorted(
+        {
+            f"{r['instance']} {r['method']} ({r['status']})"
+            for r in table
+            if r["greedy"] == "feasible" and r["status"] not in ("feasible", "optimal")
+        }
+    )
+    return [
+        "",
+        f"APSO, PSO and GA with `--sequence free` (paper settings, `free-sequences.csv`) find a "
+        f"feasible schedule wherever greedy does ({len(cases)} instances):",
+        "",
+        "- met on every instance" if not bad else "- NOT met: " + "; ".join(bad),
+    ]
 
 
 def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) -> None:
@@ -952,6 +976,8 @@ def main(argv: list[str] | None = None) -> None:
         return
     if args.combine:
         text = combine(args.combine, args.out, args.references)
+        with (args.out / "command.txt").open("a") as fh:  # the shards' commands, then this
+            fh.write(command + "\n")
         print(text)
         return
     if args.analyse_only:

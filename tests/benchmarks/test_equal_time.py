@@ -194,3 +194,21 @@ def test_a_block_without_cpsat_ig_reruns_ig_whose_schedule_is_its_hint():
     assert _todo(args, done | {(*block, "cpsat-ig")}, "A-20-s0", ("seconds", 1.0)) == set()
     decodes = {("A-20-s0", "decodes", 1e5, m) for m in METHODS}  # no CP-SAT at decode budgets
     assert _todo(args, decodes, "A-20-s0", ("decodes", 1e5)) == set()
+
+
+def test_the_free_sequence_check_fails_where_a_heuristic_finds_nothing_but_greedy_does(
+    tmp_path: Path,
+):
+    from benchmarks.equal_time import _free_check_lines, _write_csv
+
+    path = tmp_path / "free-sequences.csv"
+    assert _free_check_lines(path) == []  # no --free-check in this run: no line
+    table = [
+        {"instance": "A-20-s0", "greedy": "feasible", "method": "ga", "status": "feasible"},
+        {"instance": "B-9-s0", "greedy": "no_solution", "method": "ga", "status": "no_solution"},
+    ]
+    _write_csv(path, table)
+    assert _free_check_lines(path)[-1] == "- met on every instance"  # greedy found none either
+    pso = {"instance": "A-20-s0", "greedy": "feasible", "method": "pso", "status": "no_solution"}
+    _write_csv(path, [*table, pso])
+    assert _free_check_lines(path)[-1] == "- NOT met: A-20-s0 pso (no_solution)"
