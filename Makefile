@@ -22,7 +22,7 @@ demo: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy easdst formulation heuristics navigation
+	$(BIN)/mypy easdst formulation heuristics navigation benchmarks
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -81,11 +81,11 @@ def timing(tasks: list[int], populations: list[int], variant: Variant, full: boo
                 t0 = time.perf_counter()
                 r = solve(compiled, solver, variant, seed=0, params=params)
                 wall = time.perf_counter() - t0
-                base = per * r.evaluations
+                base = per * (r.evaluations or 0)
                 print(
                     f"{m:>3} {s:>5} {solver:>6} {r.status:>10} {str(r.objective):>9} "
                     f"{r.iterations:>4} {r.evaluations:>7} {wall:>8.3f} "
-                    f"{base:>8.3f} {wall / base:>6.1f}",
+                    f"{base:>8.3f} {wall / base if base else float('nan'):>6.1f}",
                     flush=True,
                 )
 

@@ -191,9 +191,9 @@ def references(names: list[str], stores: list[Path]) -> dict[str, StoredReferenc
         shown = path.resolve()
         shown = shown.relative_to(ROOT) if shown.is_relative_to(ROOT) else shown
         for (inst, variant), ref in table.items():
-            name = digests.get(ids.get(inst, ""))
-            if name and variant == VARIANT and name not in out and ref.value is not None:
-                out[name] = StoredReference(ref, str(shown))
+            found = digests.get(ids.get(inst) or "")
+            if found and variant == VARIANT and found not in out and ref.value is not None:
+                out[found] = StoredReference(ref, str(shown))
     return out
 
 
@@ -228,7 +228,8 @@ def run_heuristic(
 
 
 def row_of(case: Case, method: str, budget: tuple[str, float], run: int, res: Result) -> dict:
-    trace = []  # the improving incumbents only (a population search logs every iteration)
+    # the improving incumbents only (a population search logs every iteration)
+    trace: list[tuple[float, float]] = []
     for t, v in res.trace or []:
         if not trace or v < trace[-1][1]:
             trace.append((t, v))
@@ -571,7 +572,7 @@ def analyse(
     refs = references(inst, REFERENCE_STORES if stores is None else stores)
     best_run = {
         i: min(
-            _num(r["objective"])
+            float(r["objective"])
             for r in rows
             if r["instance"] == i and _num(r["objective"]) is not None
         )
@@ -583,8 +584,8 @@ def analyse(
     }
     bound = {
         i: max(
-            [_num(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])]
-            + ([refs[i].ref.bound] if i in refs and refs[i].ref.bound else []),
+            [float(r["bound"]) for r in rows if r["instance"] == i and _num(r["bound"])]
+            + [x for x in [refs[i].ref.bound if i in refs else None] if x],
             default=None,
         )
         for i in inst
@@ -718,7 +719,7 @@ def _wilcoxon_table(sel, methods, inst) -> list[str]:
     rows, tests = [], []
     for m in methods:
         other = _per_instance(sel, m, inst)
-        pairs = [(np.mean(ig[i]), np.mean(other[i])) for i in inst if ig[i] and other[i]]
+        pairs = [(_mean(ig[i]), _mean(other[i])) for i in inst if ig[i] and other[i]]
         if m == "ig" or not pairs:
             continue
         diff = [100 * (a - b) / b for a, b in pairs]
@@ -857,7 +858,7 @@ def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) ->
         ax.set_ylabel("% above best known")
         ax.set_ylim(bottom=-0.5)
         ax.grid(alpha=0.3)
-    handles = {}
+    handles: dict[str, Any] = {}
     for ax in axes[0]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
@@ -867,7 +868,7 @@ def _anytime_plot(rows: list[dict], best_known: dict[str, float], path: Path) ->
     plt.close(fig)
 
 
-ACCEPTANCE_RULES = {
+ACCEPTANCE_RULES: dict[str, dict[str, Any]] = {
     "constant T=0.5": {"acceptance": "constant", "temperature": 0.5},
     "constant T=2": {"acceptance": "constant", "temperature": 2.0},
     "better": {"acceptance": "better"},

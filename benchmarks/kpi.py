@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 from easdst.compile import load_compiled
 from easdst.result import Variant, write_atomic
@@ -26,7 +27,7 @@ INSTANCES = (
     "instances/paper/scenario-a-m40.json",
     "instances/small/charger-cap1-r2-t6-s6.json",
 )
-PLANS = (
+PLANS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("greedy", {}, {}),
     ("ga", {"population": 100, "iterations": 100, "stall": 15}, {}),
     ("cpsat", {"max_deterministic_time": 20.0}, {}),
