@@ -415,12 +415,15 @@ def log_session(out: Path, started: str, minutes: float, load: str, rows: int) -
         return sum(float(r["minutes"]) for r in csv.DictReader(fh))
 
 
-def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> str:
+def combine(
+    shards: list[Path], out: Path, stores: list[Path] | None = None, command: str = ""
+) -> str:
     """Merge the shard folders' ``runs.csv`` into ``out`` and write its ``summary.md``.
 
     The shards' protocols must agree but for ``shard``, and together hold every shard 0..N-1
     once. The wall time reported is the longest shard's (they run side by side); each
-    shard's sessions are kept in ``out/sessions.csv`` with the shard named.
+    shard's sessions are kept in ``out/sessions.csv`` with the shard named; ``command.txt``
+    lists the shards' commands, then ``command`` (this combine's), when given.
     """
     protocols = [json.loads((d / "protocol.json").read_text()) for d in shards]
     labels = [pr.pop("shard", None) for pr in protocols]
@@ -457,7 +460,9 @@ def combine(shards: list[Path], out: Path, stores: list[Path] | None = None) -> 
         + " / ".join(f"{t:.1f}" for t in totals)
         + " min; every session's load: sessions.csv)"
     )
-    (out / "command.txt").write_text("\n".join(commands) + "\n")
+    (out / "command.txt").write_text(
+        "\n".join([*commands, command] if command else commands) + "\n"
+    )
     text = analyse(rows, out, command, max(totals), load, stores=stores)
     if interim:
         text = (
@@ -976,9 +981,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"free-sequence check: {(time.perf_counter() - t0) / 60:.1f} min, load {load0}")
         return
     if args.combine:
-        text = combine(args.combine, args.out, args.references)
-        with (args.out / "command.txt").open("a") as fh:  # the shards' commands, then this
-            fh.write(command + "\n")
+        text = combine(args.combine, args.out, args.references, command)
         print(text)
         return
     if args.analyse_only:

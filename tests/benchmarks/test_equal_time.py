@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.equal_time import VARIANT, case_of, main
+from benchmarks.equal_time import VARIANT, _write_csv, case_of, main
 from easdst.bench.store import ReferenceRow, ResultStore
 
 TINY = ["--seconds", "0.05", "--decodes", "--runs", "1", "--seeds", "1", "--a-sizes", "10"]
@@ -43,10 +43,7 @@ def test_a_killed_run_resumes_from_the_last_whole_budget_block(tmp_path: Path):
     main([*two, "--out", str(tmp_path)])
     full = _rows(tmp_path)
     kept = [r for r in full if not (r["method"] == "ig" and float(r["budget"]) == 0.1)]
-    with (tmp_path / "runs.csv").open("w", newline="") as fh:  # as if killed in block 0.1 s
-        w = csv.DictWriter(fh, fieldnames=list(full[0]))
-        w.writeheader()
-        w.writerows(kept)
+    _write_csv(tmp_path / "runs.csv", kept)  # as if killed in block 0.1 s
     main([*two, "--out", str(tmp_path), "--resume"])
     again = _rows(tmp_path)
     assert again[: len(kept)] == kept  # the finished block is not rerun
@@ -74,10 +71,7 @@ def test_shards_split_the_instances_and_combine_into_one_analysis(tmp_path: Path
         main([*args, "--out", str(tmp_path / "bad"), "--shard", "2"])
     # a shard still running: its unfinished instance is left out, and the summary says so
     rows = [r for r in _rows(tmp_path / "s0") if r["instance"] != "A-20-s0" or r["method"] != "ig"]
-    with (tmp_path / "s0" / "runs.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    _write_csv(tmp_path / "s0" / "runs.csv", rows)
     main(["--out", str(tmp_path / "part"), "--combine", str(tmp_path / "s0"), str(tmp_path / "s1")])
     summary = (tmp_path / "part" / "summary.md").read_text()
     assert summary.startswith("**Interim, not the result**: the 2 of 3 instances")
@@ -199,7 +193,7 @@ def test_a_block_without_cpsat_ig_reruns_ig_whose_schedule_is_its_hint():
 def test_the_free_sequence_check_fails_where_a_heuristic_finds_nothing_but_greedy_does(
     tmp_path: Path,
 ):
-    from benchmarks.equal_time import _free_check_lines, _write_csv
+    from benchmarks.equal_time import _free_check_lines
 
     path = tmp_path / "free-sequences.csv"
     assert _free_check_lines(path) == []  # no --free-check in this run: no line
