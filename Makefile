@@ -16,7 +16,10 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# The kernels compile first, with a line per solver (about a minute on a fresh machine, a
+# second after); then the demo, whose references are deterministic (SPEC 13).
 demo: $(STAMP)
+	$(BIN)/easdst warmup
 	$(BIN)/easdst demo
 
 lint: $(STAMP)

@@ -12,6 +12,7 @@ nav:
   - Getting started: getting-started.md
   - The problem (SPEC): problem.md
   - Solvers: solvers/
+  - Budgets and reproducibility: budgets.md
   - Benchmark and reports:
       - Formats: benchmark/index.md
       - Configs: benchmark/configs.md

@@ -7,6 +7,9 @@
 * ``solvers/index.md``: the solver index, from the registry :data:`easdst.solvers.SOLVERS`.
   Each name needs a hand-written page ``docs/solvers/NAME.md``; a registry name without one
   is a warning, so ``mkdocs build --strict`` fails.
+* ``solvers/NAME.md``: each hand-written solver page gets a "Parameters" section appended, the
+  table of its params model (:data:`easdst.solvers.PARAMS`, :func:`easdst.params.param_rows`),
+  so the keys, types, defaults and ranges in the docs are the ones the code checks.
 * ``cli.md``: ``easdst COMMAND --help`` of every command, from the typer app.
 * ``results/``: ``results/README.md`` and every Markdown file of each ``results/NAME/``
   folder, with the files they link to (figures, tables) copied beside them. A link to a file
@@ -115,12 +118,41 @@ def solver_index(registry: dict[str, str], pages: list[str]) -> str:
     return "\n".join(text) + "\n"
 
 
+def params_section(name: str) -> str:
+    """The "Parameters" section of solver ``name``'s page, generated from its params model."""
+    from easdst.params import markdown_table, param_rows
+    from easdst.solvers import PARAMS, params_model
+
+    model = params_model(name)
+    module, cls = PARAMS[name].split(":")
+    page = "../reference/" + module.replace(".", "/") + ".md"
+    rows = param_rows(model, passthrough=False)
+    text = [
+        "",
+        "## Parameters",
+        "",
+        "`--param KEY=VALUE` (and `params = { ... }` in a benchmark config), generated from",
+        f"[`{module}.{cls}`]({page}) when the site is built. `easdst params {name}` prints the",
+        "same table (with every pass-through field); a key it does not list is refused.",
+        "",
+    ]
+    if rows:
+        text += [markdown_table(rows), ""]
+    if model.passthrough:
+        text += [model.passthrough, ""]
+    return "\n".join(text)
+
+
 def write_solvers(gen) -> None:
     from easdst.solvers import SOLVERS
 
     pages = solver_pages()
     with gen.open("solvers/index.md", "w") as fh:
         fh.write(solver_index(SOLVERS, pages))
+    for name in SOLVERS:
+        if name in pages:
+            with gen.open(f"solvers/{name}.md", "a") as fh:
+                fh.write(params_section(name))
     order = [*SOLVERS, *(p for p in pages if p not in SOLVERS)]
     with gen.open("solvers/SUMMARY.md", "w") as fh:
         fh.write("* [Index](index.md)\n")

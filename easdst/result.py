@@ -13,6 +13,7 @@ import math
 import os
 import tempfile
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any, Literal
 
@@ -20,15 +21,27 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from easdst.errors import EasdstError
 
-Status = Literal["optimal", "feasible", "infeasible", "time_limit", "error"]
-STATUSES: tuple[str, ...] = (
-    "optimal",
-    "feasible",
-    "infeasible",
-    "time_limit",
-    "no_solution",
-    "error",
-)
+
+class Status(StrEnum):
+    """What a solve established, with one meaning for every solver (SPEC section 6).
+
+    ``optimal``: a valid bound equals the objective. ``feasible``: a schedule without a proof
+    of optimality, whatever stopped the search. ``infeasible``: a proof that no schedule
+    exists. ``no_solution``: no schedule and no proof (every heuristic that found nothing, an
+    exact solver stopped by its limit). ``error``: the solver failed.
+    """
+
+    OPTIMAL = "optimal"
+    FEASIBLE = "feasible"
+    INFEASIBLE = "infeasible"
+    NO_SOLUTION = "no_solution"
+    ERROR = "error"
+
+
+STATUSES: tuple[str, ...] = tuple(s.value for s in Status)
+#: Written by easdst before issue 32 for "a schedule, stopped by the time limit": read as
+#: ``feasible`` (with a schedule) or ``no_solution`` (without one).
+LEGACY_TIME_LIMIT = "time_limit"
 EVENT_KINDS: tuple[str, ...] = ("travel", "wait", "charge", "task")
 
 
@@ -196,6 +209,41 @@ class History:
         )
 
 
+class IncumbentLog:
+    """The one incumbent log of a solve: ``(seconds since the solve began, objective)`` of
+    every improving schedule, in order. Every solver records through it; it becomes
+    ``Result.trace``. ``record`` ignores a point that does not improve on the last one.
+
+    Parameters
+    ----------
+    t0
+        ``time.perf_counter()`` at the start of the solve (default: now).
+    """
+
+    def __init__(self, t0: float | None = None) -> None:
+        import time
+
+        self.t0 = time.perf_counter() if t0 is None else t0
+        self.points: list[tuple[float, float]] = []
+
+    def record(self, objective: float | None, seconds: float | None = None) -> None:
+        """Log ``objective`` (ds) found at ``seconds`` (default: now, from ``t0``)."""
+        import time
+
+        if objective is None or not math.isfinite(float(objective)):
+            return
+        if self.points and float(objective) >= self.points[-1][1]:
+            return
+        at = time.perf_counter() - self.t0 if seconds is None else float(seconds)
+        self.points.append((round(at, 4), float(objective)))
+
+    def best(self) -> float | None:
+        return self.points[-1][1] if self.points else None
+
+    def trace(self) -> list[tuple[float, float]]:
+        return list(self.points)
+
+
 @dataclass
 class Execution:
     """The plan as executed (SPEC section 5): an EA plan runs as planned; an EU plan runs with
@@ -252,10 +300,18 @@ class Result:
     evaluations: int | None = None
     verified: bool = False
     instance_digest: str | None = None
+    stop_reason: str | None = None
 
     def __post_init__(self) -> None:
+        if self.status == LEGACY_TIME_LIMIT:
+            self.status = Status.FEASIBLE if self.schedule is not None else Status.NO_SOLUTION
         if self.status not in STATUSES:
             raise ValueError(f"unknown status {self.status!r}")
+        self.status = Status(self.status)
+        if self.stop_reason is not None:
+            from easdst.stop import StopReason
+
+            self.stop_reason = StopReason(self.stop_reason)
 
     @property
     def gap(self) -> float | None:
@@ -267,9 +323,7 @@ class Result:
 
     @property
     def feasible(self) -> bool:
-        return self.status in ("optimal", "feasible") or (
-            self.status == "time_limit" and self.schedule is not None
-        )
+        return self.status in (Status.OPTIMAL, Status.FEASIBLE)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -277,7 +331,8 @@ class Result:
             "instance": self.instance,
             "instance_digest": self.instance_digest,
             "variant": self.variant.to_dict(),
-            "status": self.status,
+            "status": str(self.status),
+            "stop_reason": None if self.stop_reason is None else str(self.stop_reason),
             "objective": self.objective,
             "bound": self.bound,
             "gap": self.gap,
@@ -320,6 +375,7 @@ class Result:
             evaluations=data.get("evaluations"),
             verified=bool(data.get("verified", False)),
             instance_digest=data.get("instance_digest"),
+            stop_reason=data.get("stop_reason"),
         )
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -387,6 +443,9 @@ class _SolutionFile(_FileModel):
 
     solver: str
     status: Literal["optimal", "feasible", "infeasible", "time_limit", "no_solution", "error"]
+    stop_reason: (
+        Literal["time", "work", "no_improvement", "first_feasible", "proof", "complete"] | None
+    ) = None
     variant: _VariantFile = Field(default_factory=_VariantFile)
     objective: int | None = Field(default=None, ge=0)
     bound: int | None = None

@@ -9,8 +9,13 @@ Names: ``cpsat``, ``milp`` (``milp:highs`` by default; ``milp:gurobi``, ``milp:c
 ``milp:scip``, ``milp:cbc`` when installed), ``brute``, ``greedy``, ``apso``, ``pso``, ``ga``, ``ig`` (iterated greedy).
 ``lbbd`` takes ``warm_ig=SECONDS`` here, in the registry: ``ig`` first, then ``lbbd`` from its
 schedule, both within the one time limit (:func:`_lbbd_after_ig`).
-To add a solver, write a module with ``solve(compiled, options)`` and add a line to
-``SOLVERS`` (README: "Adding a solver").
+To add a solver, write a module with ``solve(compiled, options)`` and its params model (a
+subclass of :class:`easdst.params.SolverParams`), and add a line to ``SOLVERS`` and to
+``PARAMS`` (README: "Adding a solver").
+
+Parameters (issue 32): :data:`PARAMS` names each solver's model; :func:`check_solver` parses
+through it (the CLI, the benchmark configs and :func:`solve` alike), and :func:`solve` hands the
+solver the converted values of the keys given, never the strings of ``--param``.
 """
 
 from __future__ import annotations
@@ -18,16 +23,28 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import ScheduleBug, SolverError
 from easdst.options import SolveOptions
-from easdst.result import Result, Variant
+from easdst.params import SolverParams
+from easdst.result import Result, Status, Variant
+from easdst.stop import Stop, StopReason
 from easdst.verify import check_result
 
-__all__ = ["SOLVERS", "ScheduleBug", "SolveOptions", "get_solver", "solve", "split_name"]
+__all__ = [
+    "PARAMS",
+    "SOLVERS",
+    "ScheduleBug",
+    "SolveOptions",
+    "check_solver",
+    "get_solver",
+    "params_model",
+    "solve",
+    "split_name",
+]
 
 SOLVERS: dict[str, str] = {
     "cpsat": "formulation.cpsat:solve",
@@ -41,73 +58,28 @@ SOLVERS: dict[str, str] = {
     "lbbd": "formulation.lbbd:solve",
 }
 
+#: Each solver's params model (issue 32), loaded lazily like :data:`SOLVERS`: ``check_solver``
+#: parses through it, the CLI's help and ``easdst params`` and the docs list it.
+PARAMS: dict[str, str] = {
+    "cpsat": "formulation.cpsat:CpsatParams",
+    "milp": "formulation.milp:MilpParams",
+    "brute": "heuristics.brute:BruteParams",
+    "greedy": "heuristics.greedy:GreedyParams",
+    "apso": "heuristics.apso:ApsoParams",
+    "pso": "heuristics.pso:PsoParams",
+    "ga": "heuristics.ga:GaParams",
+    "ig": "heuristics.ig:IgParams",
+    "lbbd": "formulation.lbbd:LbbdParams",
+}
+
 
 #: Memory per (individual, task) of a population search: positions, velocities, personal
 #: bests, decoded schedules and penalties, as float64 (an upper estimate).
 _BYTES_PER_INDIVIDUAL_TASK = 8 * 8
 
 
-def _heuristic_params(module: str, defaults: str) -> Callable[[dict[str, Any], str | None], None]:
-    """The check of a population heuristic: its own :func:`heuristics.base.parse_params`."""
-
-    def check(params: dict[str, Any], backend: str | None) -> None:
-        from heuristics.base import parse_params
-
-        parse_params(dict(params), getattr(importlib.import_module(module), defaults))
-
-    return check
-
-
-def _decoder_params(
-    *flags: str, safety: bool = True
-) -> Callable[[dict[str, Any], str | None], None]:
-    """The check of a decoder-rule solver: ``safety_factor`` (a positive number, unless
-    ``safety`` is False) and the named options (booleans)."""
-    import math
-
-    known = ("safety_factor", *flags) if safety else flags
-
-    def check(params: dict[str, Any], backend: str | None) -> None:
-        for key, value in params.items():
-            if key not in known:
-                raise SolverError(
-                    f"unknown parameter {key!r}",
-                    field=f"params.{key}",
-                    fix="use " + ", ".join(known),
-                )
-            if key != "safety_factor":
-                if not isinstance(value, bool):
-                    raise SolverError(
-                        f"{key} must be true or false, got {value!r}", field=f"params.{key}"
-                    )
-                continue
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
-            if not ok or not math.isfinite(value) or value <= 0:
-                raise SolverError(
-                    f"safety_factor must be a positive number, got {value!r}",
-                    field="params.safety_factor",
-                )
-
-    return check
-
-
-def _cpsat_params(params: dict[str, Any], backend: str | None) -> None:
-    from ortools.sat.python import cp_model
-
-    from formulation.cpsat import MODEL_PARAMS
-
-    fields = cp_model.CpSolver().parameters
-    for key in params:
-        if key not in MODEL_PARAMS and not hasattr(fields, key):
-            raise SolverError(
-                f"unknown CP-SAT parameter {key!r}",
-                field=f"params.{key}",
-                fix="use a field of CP-SAT's SatParameters, or " + ", ".join(MODEL_PARAMS),
-            )
-
-
-def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
-    """The back end must exist and be installed (its options are the back end's own)."""
+def _milp_backend(backend: str | None) -> None:
+    """The back end must exist and be installed (its options are checked by ``MilpParams``)."""
     from formulation.milp import BACKENDS
 
     name = backend or "highs"
@@ -134,67 +106,37 @@ def _milp_backend(params: dict[str, Any], backend: str | None) -> None:
         )
 
 
-def _lbbd_params(params: dict[str, Any]) -> None:
-    """``lbbd``: ``partition``, ``rush`` (booleans) and the registry's ``warm_ig`` (seconds);
-    strings from ``--param`` are accepted (``true``/``false``, a number)."""
-    import math
-
-    for key, value in params.items():
-        if key == "warm_ig":
-            try:
-                seconds = float(value) if not isinstance(value, bool) else math.nan
-            except (TypeError, ValueError):
-                seconds = math.nan
-            if not math.isfinite(seconds) or seconds < 0:
-                raise SolverError(
-                    f"warm_ig must be a number of seconds >= 0, got {value!r}",
-                    field="params.warm_ig",
-                    fix="e.g. --param warm_ig=10",
-                )
-        elif key in ("partition", "rush"):
-            text = str(value).lower()
-            if not isinstance(value, bool) and text not in ("true", "false", "1", "0"):
-                raise SolverError(
-                    f"{key} must be true or false, got {value!r}", field=f"params.{key}"
-                )
-        else:
-            raise SolverError(
-                f"unknown parameter {key!r}",
-                field=f"params.{key}",
-                fix="use partition, rush, warm_ig",
-            )
+def params_model(name: str) -> type[SolverParams]:
+    """The params model of solver ``name`` (a back end, as in ``milp:gurobi``, chooses)."""
+    base, _ = split_name(name)
+    get_solver(name)
+    module_name, class_name = PARAMS[base].split(":")
+    model: type[SolverParams] = getattr(importlib.import_module(module_name), class_name)
+    return model.resolve(name)
 
 
-#: How each solver's ``params`` are checked before anything runs (issue 16): one place. A
-#: solver without an entry takes any params (it must then refuse unknown ones itself).
-PARAM_CHECKS: dict[str, Callable[[dict[str, Any], str | None], None]] = {
-    "apso": _heuristic_params("heuristics.apso", "APSO_DEFAULTS"),
-    "pso": _heuristic_params("heuristics.pso", "PSO_DEFAULTS"),
-    "ga": _heuristic_params("heuristics.ga", "GA_DEFAULTS"),
-    "lbbd": lambda params, backend: _lbbd_params(params),
-    "ig": lambda params, backend: importlib.import_module("heuristics.ig").parse_params(params),
-    "greedy": _decoder_params(),
-    "brute": _decoder_params("wait_repair"),
-    "cpsat": _cpsat_params,
-    "milp": _milp_backend,
-}
-
-
-def check_solver(name: str, params: dict[str, Any] | None = None, n_tasks: int = 1) -> None:
+def check_solver(
+    name: str, params: Mapping[str, Any] | None = None, n_tasks: int = 1
+) -> SolverParams:
     """Refuse an unknown solver, an unavailable back end, an unknown or bad parameter, or a
-    population too large for this machine's memory, before anything runs."""
+    population too large for this machine's memory, before anything runs.
+
+    Returns
+    -------
+    SolverParams
+        The params, validated and converted by the solver's model (:data:`PARAMS`).
+    """
     from easdst.files import check_memory
 
     base, backend = split_name(name)
     get_solver(name)
-    params = dict(params or {})
     if backend is not None and base != "milp":
         raise SolverError(f"{base} has no back ends ({name!r})", field="--solver", fix=base)
-    check = PARAM_CHECKS.get(base)
-    if check is not None:
-        check(params, backend)
-    population = params.get("population")
-    if isinstance(population, int) and not isinstance(population, bool):
+    if base == "milp":
+        _milp_backend(backend)
+    model = params_model(name).parse(name, params)
+    population = model.given().get("population")
+    if isinstance(population, int):
         check_memory(
             float(population) * max(n_tasks, 1) * _BYTES_PER_INDIVIDUAL_TASK,
             f"a population of {population:,} on {n_tasks} task(s)",
@@ -202,40 +144,163 @@ def check_solver(name: str, params: dict[str, Any] | None = None, n_tasks: int =
             field="params.population (--population)",
             fix="use a smaller population",
         )
+    return model
 
 
-def _lbbd_after_ig(compiled: CompiledInstance, options: SolveOptions, t0: float) -> Result:
+def _lbbd_after_ig(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """``lbbd`` warm-started with ``ig``'s schedule (``--param warm_ig=SECONDS``, issue 13).
 
     ``lbbd`` (middle layer) may not import ``heuristics/``; the registry (top) may, so the
-    chain lives here: ``ig`` runs ``warm_ig`` seconds from the same seed, its verified schedule
-    (or the caller's warm start, whichever is shorter) starts ``lbbd``, and ``lbbd`` gets what
-    is left of ``time_limit`` (wall time from the call, so the limit still holds for the
-    pair). ``stats["warm_ig"]`` records ig's objective and time.
+    chain lives here: ``ig`` runs from the same seed, its verified schedule (or the caller's
+    warm start, whichever is shorter) starts ``lbbd``, and ``lbbd`` gets what is left of the
+    one stop rule (the same clock, ``options.t0``). Under a wall rule ``ig`` gets ``warm_ig``
+    seconds (at most half the limit); under a work rule (lbbd's deterministic seconds) it gets
+    ``warm_ig`` of those, converted at :data:`IG_DECODES_PER_WORK_S` decodes each (at most
+    half the budget), so the pair stays bit-identical. ``stats["warm_ig"]`` records ig's
+    objective and time.
     """
     import dataclasses
 
     params = dict(options.params)
     seconds = float(params.pop("warm_ig"))
-    limit = options.time_limit
-    if limit is not None:
-        seconds = min(seconds, 0.5 * limit)
+    stop = options.stop or Stop(time_limit=60.0)
+    if stop.work is not None:
+        seconds = min(seconds, 0.5 * stop.work)
+        ig_stop = Stop(work=max(1.0, seconds * IG_DECODES_PER_WORK_S))
+    else:
+        if stop.time_limit is not None:
+            seconds = min(seconds, 0.5 * stop.time_limit)
+        ig_stop = Stop(time_limit=max(seconds, 1e-3))
     warm = options.warm_start
     ig_info: dict[str, Any] = {"seconds": seconds}
+    rest = stop
     if seconds > 0 and compiled.n_tasks:
-        ig_opts = dataclasses.replace(options, time_limit=seconds, params={}, warm_start=warm)
+        ig_opts = dataclasses.replace(options, stop=ig_stop, params={}, warm_start=warm)
         got = get_solver("ig")(compiled, ig_opts)
         check_result(got, compiled, "ig")
-        ig_info.update(objective=got.objective, runtime_s=round(time.perf_counter() - t0, 3))
+        ig_info.update(
+            objective=got.objective, runtime_s=round(time.perf_counter() - options.t0, 3)
+        )
         if got.objective is not None and (
             warm is None or warm.objective is None or got.objective < warm.objective
         ):
             warm = got
-    left = None if limit is None else max(0.1, limit - (time.perf_counter() - t0))
-    lbbd_opts = dataclasses.replace(options, time_limit=left, params=params, warm_start=warm)
+        if stop.work is not None:  # what ig used is lbbd's no more
+            rest = Stop(work=max(1e-3, stop.work - seconds), time_limit=stop.time_limit)
+    lbbd_opts = dataclasses.replace(options, stop=rest, params=params, warm_start=warm)
     result = get_solver("lbbd")(compiled, lbbd_opts)
     result.stats = {**(result.stats or {}), "warm_ig": ig_info}
-    result.runtime_s = time.perf_counter() - t0
+    return result
+
+
+#: ``warm_ig`` under a work rule: decodes of ig per deterministic second of lbbd (ig decodes
+#: about 2e5 solutions a second at M = 40 on this machine, measured with ``evaluations``).
+IG_DECODES_PER_WORK_S = 200_000
+
+#: Solvers whose Numba kernels :func:`warm_up` compiles, by what they run.
+_HEURISTIC_KERNELS = ("ig", "apso", "pso", "ga")
+_WARMED: set[str] = set()
+
+
+def warm_up(solver: str) -> float:
+    """Compile (or load from Numba's disk cache) the kernels ``solver`` runs, once per process,
+    before its clock starts (SPEC section 13: a limit is search time, not compilation).
+
+    Returns the seconds it took (0 when already done in this process): about 1 s with a warm
+    disk cache, 30-60 s on an empty one (``easdst warmup`` does it once, with a progress line).
+    """
+    base, _ = split_name(solver)
+    if base in _WARMED or base not in SOLVERS:
+        return 0.0
+    from heuristics.warmup import tiny_instance
+    from heuristics.warmup import warm_up as warm_heuristics
+
+    t0 = time.perf_counter()
+    tiny = tiny_instance()
+    if base in _HEURISTIC_KERNELS:
+        warm_heuristics([base])
+    elif base in ("cpsat", "milp"):  # their Numba parts: the greedy start and the root bounds
+        from formulation.common import frame
+
+        for variant in (Variant(), Variant(sequence="free")):
+            frame(tiny, variant, None)
+    else:  # greedy, brute: a pass; lbbd: its DP, subset tables, rush and chains, and ig's
+        get_solver(base)(tiny, SolveOptions(variant=Variant(), time_limit=10.0))
+        if base == "lbbd":
+            warm_heuristics(["ig"])
+    _WARMED.add(base)
+    return time.perf_counter() - t0
+
+
+def _rule(stop: Stop | None, time_limit: float | None, work: float | None) -> Stop | None:
+    """The one stop rule of a call: ``stop`` tightened by ``time_limit`` and ``work`` (a bad
+    limit is refused with one line, :meth:`easdst.stop.Stop.make`)."""
+    parts = None
+    if time_limit is not None or work is not None:
+        parts = Stop.make(time_limit=time_limit, work=work)
+    if stop is None:
+        return parts
+    return stop if parts is None else stop | parts
+
+
+#: Share of a wall rule that a named warm start (``warm_start="ig"``) may use.
+WARM_SHARE = 0.25
+
+
+def _named_warm_start(
+    compiled: CompiledInstance,
+    name: str,
+    variant: Variant,
+    seed: int,
+    rule: Stop | None,
+    t0: float,
+) -> Result:
+    """Run the warm-start heuristic ``name`` inside the solve's rule (SPEC 13): under a wall
+    part it gets :data:`WARM_SHARE` of it from the same clock; under a work-only rule its own
+    deterministic default (its iteration count), so the pair stays bit-identical."""
+    if split_name(name)[0] not in _WARM_SOLVERS:
+        raise SolverError(
+            f"unknown warm start {name!r}",
+            field="--warm-start",
+            fix="use " + ", ".join(_WARM_SOLVERS) + " or a Result",
+        )
+    warm_up(name)
+    sub = None
+    if rule is not None and rule.time_limit is not None:
+        sub = Stop(time_limit=max(1e-3, WARM_SHARE * rule.time_limit))
+    options = SolveOptions(variant=variant, stop=sub, seed=seed, t0=t0)
+    got = get_solver(name)(compiled, options)
+    check_result(got, compiled, name)
+    return got
+
+
+_WARM_SOLVERS = ("greedy", "apso", "ga", "pso", "ig")
+
+
+def _never_worse(result: Result, hint: Result | None, compiled: CompiledInstance) -> Result:
+    """The result, or the warm start when its schedule is shorter (issue 32: a solve given a
+    warm start returns a schedule at least as good as it, for every solver). The hint's
+    schedule is verified under the solve's variant first; one that fails is not used."""
+    if hint is None or hint.schedule is None or hint.objective is None:
+        return result
+    if result.objective is not None and result.objective <= hint.objective:
+        return result
+    from easdst.verify import verify
+
+    report = verify(hint.schedule, compiled, result.variant)
+    if not report.ok:
+        return result
+    objective = int(report.makespan)
+    if result.objective is not None and result.objective <= objective:
+        return result
+    bound = result.bound if result.bound is None else min(int(result.bound), objective)
+    result.schedule, result.objective, result.bound = hint.schedule, objective, bound
+    result.status = Status.OPTIMAL if bound is not None and bound >= objective else Status.FEASIBLE
+    result.execution = hint.execution
+    result.stats = {**(result.stats or {}), "kept_warm_start": hint.solver}
+    at = result.trace[-1][0] if result.trace else round(result.runtime_s, 4)
+    result.trace = [p for p in (result.trace or []) if p[1] > objective] + [(at, float(objective))]
+    result.message = None
     return result
 
 
@@ -260,41 +325,90 @@ def solve(
     solver: str = "greedy",
     variant: Variant | None = None,
     *,
+    stop: Stop | None = None,
     time_limit: float | None = None,
+    work: float | None = None,
     seed: int = 0,
     workers: int = 1,
-    params: dict[str, Any] | None = None,
-    warm_start: Result | None = None,
+    params: Mapping[str, Any] | None = None,
+    warm_start: Result | str | None = None,
     progress: bool = False,
     log: bool = False,
     check: bool = True,
 ) -> Result:
-    """Solve ``compiled`` with the named solver and verify the schedule it returns."""
+    """Solve ``compiled`` with the named solver and verify the schedule it returns.
+
+    Parameters
+    ----------
+    compiled
+        The compiled instance.
+    solver
+        A name of :data:`SOLVERS` (``milp:BACKEND`` for a MILP back end).
+    variant
+        The problem variant (default: fixed sequence, full charging, energy aware).
+    stop
+        The stop rule (:class:`easdst.stop.Stop`, SPEC section 13); ``time_limit`` (wall
+        seconds) and ``work`` (deterministic work in the solver's unit,
+        :data:`easdst.stop.WORK_UNITS`) tighten it. None of the three: the solver's default.
+    seed, workers
+        Random seed; threads an exact solver may use.
+    params
+        Solver settings, parsed through the solver's model (:data:`PARAMS`); the solver
+        receives the keys given, with converted values.
+    warm_start
+        A Result whose schedule starts the search, or the name of a heuristic (``greedy``,
+        ``apso``, ``pso``, ``ga``, ``ig``) to run first inside the same rule. The returned
+        schedule is never worse than the warm start's (:func:`_never_worse`).
+    check
+        Verify the returned schedule (SPEC section 6; always on outside tests of the verifier).
+
+    The solver's Numba kernels are compiled before its clock starts (:func:`warm_up`); the
+    clock then starts, and a named warm start, the solver and reading its answer all run on it.
+    """
     base, backend = split_name(solver)
     fn = get_solver(solver)
-    check_solver(solver, params, compiled.n_tasks)
+    typed = check_solver(solver, params, compiled.n_tasks).given()  # converted: no strings
+    rule = _rule(stop, time_limit, work)
+    variant = variant or Variant()
+    warm_up(base)
+    t0 = time.perf_counter()
+    hint: Result | None = None
+    if isinstance(warm_start, str):
+        hint = _named_warm_start(compiled, warm_start, variant, seed, rule, t0)
+    else:
+        hint = warm_start
     options = SolveOptions(
-        variant=variant or Variant(),
-        time_limit=time_limit,
+        variant=variant,
+        stop=rule,
+        t0=t0,
         seed=seed,
         workers=workers,
         backend=backend,
-        params=dict(params or {}),
-        warm_start=warm_start,
+        params=typed,
+        warm_start=hint,
         progress=progress,
         log=log,
     )
-    t0 = time.perf_counter()
     if base == "lbbd" and "warm_ig" in options.params:
-        result = _lbbd_after_ig(compiled, options, t0)
+        result = _lbbd_after_ig(compiled, options)
     else:
         result = fn(compiled, options)
-    if not result.runtime_s:
-        result.runtime_s = time.perf_counter() - t0
+    result.runtime_s = time.perf_counter() - t0
     result.instance = result.instance or compiled.name
     result.instance_digest = result.instance_digest or compiled.digest()
     if result.seed is None:
         result.seed = seed
     if check:
         check_result(result, compiled, solver)
+        result = _never_worse(result, hint, compiled)
+    if result.stop_reason is None:
+        result.stop_reason = (
+            StopReason.PROOF
+            if result.status
+            in (
+                Status.OPTIMAL,
+                Status.INFEASIBLE,
+            )
+            else StopReason.COMPLETE
+        )
     return result

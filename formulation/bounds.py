@@ -48,6 +48,13 @@ Stronger bounds (issue 13), each valid for the variant it is computed for:
 cheap bounds, the DP single-task bound and, when the LP is small enough to solve in about a
 second (``LP_MAX_ARCS`` robot-arcs), the flow LP. :func:`bound_ladder` returns every bound with
 its name, value, time and assumptions (``easdst bound`` prints it).
+
+Budgets (SPEC section 13): only the flow LP and its charge split can be cut short; every other
+rung runs to its end. :func:`bound_ladder` takes a :class:`easdst.stop.Stop`: under a work part
+(deterministic seconds: the LPs' iterations and builds at the fixed rates of
+:mod:`formulation.flow_lp`) the two LP rungs share that budget and the ladder is bit-identical
+on any machine and load; a wall part (or ``lp_seconds``, the older spelling) caps them in wall
+seconds.
 """
 
 from __future__ import annotations
@@ -61,6 +68,7 @@ from numba import njit
 from easdst.compiled import CompiledInstance
 from easdst.decoder.charging_dp import _NO_LIMIT, MODE_PARTIAL, RobotDP, _dp
 from easdst.result import Variant
+from easdst.stop import Clock, Meter, Stop
 
 #: Flow LP included in :func:`lower_bound` up to this many robot-arcs (N * arcs per robot):
 #: measured 0.5 s at M = 40, N = 6 (9,840); 4-7 s at M = 80 (19,440) on a loaded 2-core box.
@@ -196,12 +204,18 @@ def arc_count(compiled: CompiledInstance, variant: Variant) -> int:
 
 
 def lower_bound(
-    compiled: CompiledInstance, variant: Variant, lp_seconds: float | None = None
+    compiled: CompiledInstance,
+    variant: Variant,
+    lp_seconds: float | None = None,
+    *,
+    meter: Meter | None = None,
 ) -> int:
     """The best valid lower bound that is cheap enough to compute at every solve (docstring).
 
-    ``lp_seconds`` caps the flow LP's wall time (HiGHS ``time_limit``; an LP stopped by it
-    contributes nothing, so the bound stays valid); None: no cap. Below 0.05 s it is skipped.
+    ``lp_seconds`` caps the flow LP (an LP stopped by it contributes nothing, so the bound
+    stays valid); None: no cap. Below 0.05 s it is skipped. It is in ``meter``'s units: wall
+    seconds (HiGHS ``time_limit``) without a meter or on a wall meter, virtual seconds on a
+    work meter (iteration limits, its work charged to the meter: :mod:`formulation.flow_lp`).
     """
     best = max(cheap_bound(compiled, variant), dp_single_bound(compiled, variant))
     if variant.aware:  # the EU relaxation: EA only adds constraints
@@ -209,7 +223,7 @@ def lower_bound(
     if arc_count(compiled, variant) <= LP_MAX_ARCS and (lp_seconds is None or lp_seconds >= 0.05):
         from formulation.flow_lp import flow_lp_bound
 
-        best = max(best, flow_lp_bound(compiled, variant, lp_seconds))
+        best = max(best, flow_lp_bound(compiled, variant, lp_seconds, meter=meter))
     return best
 
 
@@ -349,12 +363,17 @@ def partition_bound(compiled: CompiledInstance, variant: Variant) -> int | None:
 # ------------------------------------------------------------------ the ladder
 @dataclass(frozen=True)
 class Bound:
-    """One rung of :func:`bound_ladder`: a valid lower bound, its cost and what it assumes."""
+    """One rung of :func:`bound_ladder`: a valid lower bound, its cost and what it assumes.
+
+    ``seconds`` is wall time (information); ``work`` the deterministic seconds the rung was
+    charged under a work rule (None otherwise, and for rungs that always run to their end).
+    """
 
     name: str
     value: int | None
     seconds: float
     assumes: str
+    work: float | None = None
 
 
 def _timed(name: str, assumes: str, fn: object) -> Bound:
@@ -363,12 +382,27 @@ def _timed(name: str, assumes: str, fn: object) -> Bound:
     return Bound(name, None if value is None else int(value), time.perf_counter() - t0, assumes)
 
 
+def _lp_meter(stop: Stop | None, lp_seconds: float | None) -> tuple[Meter | None, float | None]:
+    """The meter of the LP rungs and their budget in its units: the work part of ``stop``
+    (virtual seconds), else the tighter of its wall part and ``lp_seconds``."""
+    if stop is None:
+        return None, lp_seconds
+    if lp_seconds is not None and stop.work is None:
+        stop = stop | Stop(time_limit=lp_seconds)
+    meter = Meter(Clock(stop))
+    if meter.virtual:
+        return meter, meter.limit(0.0)
+    return meter, stop.time_limit
+
+
 def bound_ladder(
     compiled: CompiledInstance,
     variant: Variant,
     lp: bool = True,
     partition: bool = True,
     lp_seconds: float | None = None,
+    *,
+    stop: Stop | None = None,
 ) -> list[Bound]:
     """Every valid lower bound of ``compiled`` for ``variant``, each with its time and assumptions.
 
@@ -383,8 +417,17 @@ def bound_ladder(
     partition
         Include the partition bound when affordable (``PARTITION_MAX_TASKS``).
     lp_seconds
-        Time limit of the flow LP (None: none); a limit hit gives no value.
+        Wall time limit of the flow LP (None: none); a limit hit gives no value.
+    stop
+        The ladder's stop rule (SPEC section 13), shared by the flow LP and the flow split
+        (the only rungs that can be cut short). A work part is deterministic seconds (the LPs'
+        iterations and builds at the rates of :mod:`formulation.flow_lp`): the ladder is then
+        bit-identical on any machine and load, ``lp_seconds`` is ignored and a wall part is a
+        safety cap only. Without a work part the wall part and ``lp_seconds`` cap the LPs, the
+        tighter winning. Each LP rung's ``work`` is what it was charged (the flow LP and the
+        flow split share one build and solve: both show its total).
     """
+    meter, lp_budget = _lp_meter(stop, lp_seconds)
     eu = Variant(variant.sequence, "full", "unaware")
     rungs = [
         _timed(
@@ -417,9 +460,14 @@ def bound_ladder(
             else "all arcs, cycles allowed"
         )
         what = f"LP: a path per robot, {seq}, prefix deadlines, energy balance, charger load"
+        virtual = meter is not None and meter.virtual
+        spent = 0.0 if meter is None else meter.spent
         if splits(compiled, variant):
-            lp_value, lp_s, split_value, split_s = split_bounds(compiled, variant, lp_seconds)
-            rungs.append(Bound("flow-lp", lp_value or None, lp_s, what))
+            lp_value, lp_s, split_value, split_s = split_bounds(
+                compiled, variant, lp_budget, meter=meter
+            )
+            work = meter.spent - spent if virtual and meter is not None else None
+            rungs.append(Bound("flow-lp", lp_value or None, lp_s, what, work))
             rungs.append(
                 Bound(
                     "flow-split",
@@ -427,14 +475,18 @@ def bound_ladder(
                     split_s,
                     "the flow LP branched on each robot charging or not (full charging: a "
                     "first charge lasts at least (e_max - e0) / rate)",
+                    work,
                 )
             )
         else:
-            rungs.append(
-                _timed(
-                    "flow-lp", what, lambda: flow_lp_bound(compiled, variant, lp_seconds) or None
-                )
+            rung = _timed(
+                "flow-lp",
+                what,
+                lambda: flow_lp_bound(compiled, variant, lp_budget, meter=meter) or None,
             )
+            if virtual and meter is not None:
+                rung = Bound(rung.name, rung.value, rung.seconds, rung.assumes, meter.spent)
+            rungs.append(rung)
     if variant.aware:
         rungs.append(
             _timed(

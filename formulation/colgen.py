@@ -19,6 +19,12 @@ labels the DP does not build).
 The Lagrangian bound ``z_RMP - sum_r max(0, best reduced gain_r)`` proves infeasibility
 before the column generation converges. Bisection keeps the largest T proven infeasible; a T
 whose pricing does not finish in the time left counts as not proven (the bound stays valid).
+
+Budgets (SPEC section 13): ``seconds`` is in the units of the caller's
+:class:`easdst.stop.Meter`. On a work meter every step is charged at a fixed rate (the LP's
+iterations at :mod:`formulation.flow_lp`'s rates, each pricing by its label extensions at
+:data:`PRICE_STEP_S`) and the deadlines compare virtual seconds, so the bound is bit-identical
+on any machine and load.
 """
 
 from __future__ import annotations
@@ -31,6 +37,16 @@ from numba import njit
 from easdst.compiled import CompiledInstance
 from easdst.decoder.charging_dp import MODE_FULL, MODE_UNAWARE, RobotDP
 from easdst.result import Variant
+from easdst.stop import Meter
+
+#: Virtual seconds per label extension of one pricing (:func:`_price`'s ``steps``: a label
+#: scanned for one task, times the direct arc and one detour per charger, Pareto filtering
+#: included), plus a fixed cost per call. Measured on this machine (2 cores, one thread, load
+#: 2): paper-a M = 40, 342 pricings of 13.7 million steps (two options each) in 3.45 s.
+PRICE_STEP_S = 1.25e-7
+PRICE_CALL_S = 2.0e-5
+#: ... per column added to the restricted master LP (Python and ``addCol``: 31 us each).
+COLUMN_S = 3.0e-5
 
 
 @njit(cache=True)
@@ -52,13 +68,13 @@ def _price(
     mode: int,
     limit: int,
     max_labels: int,
-) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]:
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool, int]:
     """Best collected prize of a route ending by ``limit``; up to ``n_out`` good routes.
 
     Returns the best prize, then per returned route its prize, its end and its tasks (rows of
-    a bool matrix), and whether the pricing was exact (False when some node hit
-    ``max_labels``: the value is then a heuristic). The routes are the best label of each end
-    node, best first.
+    a bool matrix), whether the pricing was exact (False when some node hit
+    ``max_labels``: the value is then a heuristic), and its steps (labels scanned per task:
+    its deterministic work). The routes are the best label of each end node, best first.
     """
     m = len(pick)
     cap = 1024
@@ -71,6 +87,7 @@ def _price(
     exact = True
     best_w = 0.0
     best_lab = -1
+    steps = 0
     # node -1 is the start: handled as a virtual label source
     for k in range(m):
         if prize[k] <= 1e-12:
@@ -80,6 +97,7 @@ def _price(
         ce = []
         cw = []
         cp = []
+        steps += n + 1
         for li in range(-1, n):
             if li < 0:
                 t, e, w, x = 0, e0, 0.0, start
@@ -171,20 +189,27 @@ def _price(
             routes[q, lnode[li]] = True
             li = lpar[li]
     _ = best_lab
-    return best_w, prizes, ends, routes, exact
+    return best_w, prizes, ends, routes, exact, steps
 
 
 class ColumnBound:
     """The bisection column-generation bound of one instance (module docstring)."""
 
     def __init__(
-        self, compiled: CompiledInstance, variant: Variant, max_labels: int = 4000
+        self,
+        compiled: CompiledInstance,
+        variant: Variant,
+        max_labels: int = 4000,
+        meter: Meter | None = None,
     ) -> None:
         self.compiled, self.variant = compiled, variant
         self.dp = RobotDP(compiled, variant, monotone=True)
         if self.dp.mode not in (MODE_FULL, MODE_UNAWARE):
             raise ValueError("the column bound covers charging=full and EU only")
         self.max_labels = max_labels
+        #: the clock of the deadlines (module docstring); wall time without one
+        self.meter = meter
+        self.now = meter.now if meter is not None else time.perf_counter
         self.columns: list[tuple[int, np.ndarray, int]] = []  # robot, tasks mask, relaxed end
         self.stats = {"tests": 0, "columns": 0, "pricings": 0}
 
@@ -196,11 +221,14 @@ class ColumnBound:
         mask[tasks] = True
         self.columns.append((robot, mask, end))
 
+    def _out_of_time(self, deadline: float) -> bool:
+        return self.now() > deadline or (self.meter is not None and self.meter.expired())
+
     def _price(
         self, r: int, prize: np.ndarray, limit: int
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]:
         d, compiled = self.dp, self.compiled
-        return _price(  # type: ignore[no-any-return]
+        *got, steps = _price(
             int(compiled.start_node[r]),
             int(compiled.e0[r]),
             int(compiled.e_max[r]),
@@ -219,10 +247,16 @@ class ColumnBound:
             int(limit),
             self.max_labels,
         )
+        if self.meter is not None:
+            self.meter.charge(PRICE_CALL_S + PRICE_STEP_S * int(steps) * (1 + len(d.ch_node)))
+        return tuple(got)  # type: ignore[return-value]
 
     def infeasible(self, limit: int, deadline: float) -> bool | None:
-        """True: no schedule ends by ``limit`` (proven); False: the LP is feasible; None: time."""
+        """True: no schedule ends by ``limit`` (proven); False: the LP is feasible; None: time
+        (``deadline`` on the meter's clock, :attr:`now`)."""
         import highspy
+
+        from formulation.flow_lp import lp_work
 
         compiled = self.compiled
         m, n_r = compiled.n_tasks, compiled.n_robots
@@ -264,14 +298,18 @@ class ColumnBound:
             rows = np.append(np.flatnonzero(mask), m + r).astype(np.int32)
             h.addCol(0.0, 0.0, inf, len(rows), rows, np.ones(len(rows)))
             self.stats["columns"] += 1
+            if self.meter is not None:
+                self.meter.charge(COLUMN_S)
 
         for r, mask, end in self.columns:
             if end <= limit:
                 add(r, mask)
         while True:
-            if time.perf_counter() > deadline:
+            if self._out_of_time(deadline):
                 return None
             h.run()
+            if self.meter is not None:
+                self.meter.charge(lp_work(h))
             z = h.getInfo().objective_function_value
             if z <= 1e-9:
                 return False
@@ -281,7 +319,7 @@ class ColumnBound:
             nu = np.clip(-duals[m:], 0.0, None)
             gain_sum, added, exact_all = 0.0, 0, True
             for r in range(n_r):
-                if time.perf_counter() > deadline:
+                if self._out_of_time(deadline):
                     return None
                 self.stats["pricings"] += 1
                 w, prizes, ends, routes, exact = self._price(r, prize, limit)
@@ -299,10 +337,11 @@ class ColumnBound:
                 return True if exact_all else None
 
     def bound(self, lower: int, upper: int, seconds: float) -> int:
-        """The largest ``T + 1`` proven (bisection between ``lower`` and ``upper``), >= lower."""
-        deadline = time.perf_counter() + seconds
+        """The largest ``T + 1`` proven (bisection between ``lower`` and ``upper``), >= lower;
+        ``seconds`` in the meter's units (module docstring)."""
+        deadline = self.now() + seconds
         lo, hi = lower, upper  # invariant: every T < lo is proven infeasible
-        while lo < hi and time.perf_counter() < deadline:
+        while lo < hi and not self._out_of_time(deadline):
             mid = (lo + hi) // 2
             got = self.infeasible(mid, deadline)
             if got is None:

@@ -37,7 +37,6 @@ Both models run the same frame around their solver call:
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,7 +44,8 @@ from easdst.compiled import CompiledInstance
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.plain import decode
 from easdst.errors import SolverError
-from easdst.result import Event, Result, RobotSchedule, Schedule, Variant
+from easdst.result import Event, IncumbentLog, Result, RobotSchedule, Schedule, Status, Variant
+from easdst.stop import Clock, Stop, StopReason
 from easdst.verify import verify
 
 #: SPEC section 6: an exact solver stopped without a schedule and without a proof.
@@ -342,7 +342,7 @@ def root_bound(compiled: CompiledInstance, variant: Variant, budget: Budget | No
     from formulation.bounds import lower_bound
 
     def share() -> float | None:
-        return None if budget is None else ROOT_LP_SHARE * budget.remaining()
+        return None if budget is None else budget.lp_seconds(ROOT_LP_SHARE)
 
     bound = lower_bound(compiled, variant, share())
     if variant.aware:
@@ -392,29 +392,55 @@ class OutOfTime(Exception):
         self.stage = stage
 
 
-@dataclass
 class Budget:
-    """The wall-clock budget of one solve: ``limit`` seconds from ``t0`` (module docstring).
+    """The stop rule of one exact solve as its model build and solver calls see it.
+
+    A thin view of the solve's :class:`easdst.stop.Clock` (SPEC section 13). With a wall part,
+    every step spends the same wall time from the start of ``solve`` (model building, the root
+    LPs, the solver call, reading the answer: a limit is a promise). With a work part only, no
+    step looks at the clock: the root LPs run to their end, the model is always built whole,
+    and the solver gets a deterministic limit, so the result is bit-identical on any machine.
 
     Parameters
     ----------
-    limit
-        Seconds the whole ``solve`` call may take (``options.time_limit``).
-    t0
-        ``time.perf_counter()`` at the start of ``solve``.
+    clock
+        The solve's clock (``options.clock(default)``).
     """
 
-    limit: float
-    t0: float = field(default_factory=time.perf_counter)
+    def __init__(self, clock: Clock) -> None:
+        self.clock = clock
+
+    @classmethod
+    def of(cls, options: Any, default_seconds: float) -> Budget:
+        """The budget of ``options`` (a :class:`easdst.options.SolveOptions`); without a wall
+        or work part, ``default_seconds`` of wall time."""
+        return cls(options.clock(Stop(time_limit=default_seconds)))
+
+    @property
+    def limit(self) -> float | None:
+        """The wall limit (s), or None under a work-only rule."""
+        return self.clock.stop.time_limit
+
+    @property
+    def work(self) -> float | None:
+        """Work units left for the solver, or None without a work part."""
+        return None if self.clock.stop.work is None else self.clock.work_left()
 
     def elapsed(self) -> float:
-        return time.perf_counter() - self.t0
+        return self.clock.elapsed()
 
     def remaining(self) -> float:
-        return max(0.0, self.limit - self.elapsed())
+        """Wall seconds left (inf without a wall part)."""
+        return self.clock.time_left()
 
-    def for_solver(self) -> float:
-        """Seconds to give the solver call: what is left, less a reserve for reading its answer.
+    def lp_seconds(self, share: float) -> float | None:
+        """Wall seconds for an LP that may take ``share`` of what is left; None (no wall
+        limit: the LP runs to its end, deterministically) without a wall part."""
+        return None if self.limit is None else share * self.remaining()
+
+    def for_solver(self) -> float | None:
+        """Seconds to give the solver call: what is left, less a reserve for reading its answer
+        (None without a wall part).
 
         The reserve (10 % of the limit, between 0.25 and 2 s) covers reading the plan and
         building the result, and a solver's overshoot of its own limit (HiGHS: about 0.4 s
@@ -422,20 +448,25 @@ class Budget:
         with free sequences at M = 40 ended 0.27-0.28 s past a 1 s limit in a fresh clone
         with a 0.1 s reserve, hence the 0.25 s floor).
         """
+        if self.limit is None:
+            return None
         return max(0.01, self.remaining() - self.reserve())
 
     def reserve(self) -> float:
         """Seconds kept back for reading an answer: 10 % of the limit, between 0.25 and 2 s."""
+        if self.limit is None:
+            return 0.0
         return min(2.0, max(0.25, 0.1 * self.limit))
 
     def check(self, stage: str) -> None:
-        """Raise :class:`OutOfTime` when only the :meth:`reserve` is left at ``stage``.
+        """Raise :class:`OutOfTime` when only the :meth:`reserve` is left at ``stage`` (never
+        under a work-only rule).
 
         Stopping then, not at zero, keeps the limit: unwinding a half-built model frees it
         (CP-SAT, 6 robots and 40 free tasks: 30-45 ms on a quiet machine, 0.3 s in a loaded
         CI run that ended at 1.30 s for a 1 s limit when this checked for zero).
         """
-        if self.remaining() <= self.reserve():
+        if self.limit is not None and self.remaining() <= self.reserve():
             raise OutOfTime(stage)
 
 
@@ -455,6 +486,8 @@ class Outcome:
         The solver proved that no schedule exists.
     termination
         The solver's own name for why it stopped (kept in ``stats``).
+    stopped_by
+        Which part of the stop rule ended the solver without a proof (``time`` or ``work``).
     """
 
     plan: RoutePlan | None = None
@@ -462,6 +495,7 @@ class Outcome:
     optimal: bool = False
     infeasible: bool = False
     termination: str = ""
+    stopped_by: StopReason | None = None
 
 
 def exact_result(
@@ -472,11 +506,14 @@ def exact_result(
     outcome: Outcome,
     budget: Budget,
     stats: dict[str, Any],
+    log: IncumbentLog | None = None,
 ) -> Result:
-    """The SPEC section 6 :class:`Result` of an exact solve (module docstring, step 3)."""
-    # the incumbent trace (CP-SAT's solution callback) goes to the typed Result.trace
-    points = stats.pop("incumbents", None)
-    trace = [(float(t), float(v)) for t, v in points] if points is not None else None
+    """The SPEC section 6 :class:`Result` of an exact solve (module docstring, step 3).
+
+    ``log`` is the solve's incumbent log (the solver's improving solutions); the start plan
+    is its first point when the solver's own plans are worse or absent, so the trace always
+    ends at the returned objective.
+    """
     stats = {
         **stats,
         "termination": outcome.termination,
@@ -484,6 +521,7 @@ def exact_result(
         "start": fr.source,
         "root_bound": fr.bound,
     }
+    reason = outcome.stopped_by or budget.clock.reason() or StopReason.WORK
     if outcome.infeasible:
         if fr.plan is not None:
             raise RuntimeError(
@@ -491,7 +529,13 @@ def exact_result(
                 "feasible: a model bug; report it with the instance"
             )
         return Result(
-            solver, variant, "infeasible", runtime_s=budget.elapsed(), stats=stats, trace=trace
+            solver,
+            variant,
+            Status.INFEASIBLE,
+            runtime_s=budget.elapsed(),
+            stats=stats,
+            trace=[],
+            stop_reason=StopReason.PROOF,
         )
     bound = max(fr.bound, outcome.bound if outcome.bound is not None else fr.bound)
     best, own = outcome.plan, True
@@ -503,11 +547,12 @@ def exact_result(
         return Result(
             solver,
             variant,
-            NO_SOLUTION,
+            Status.NO_SOLUTION,
             bound=bound,
             runtime_s=budget.elapsed(),
             stats=stats,
-            trace=trace,
+            trace=[],
+            stop_reason=reason,
         )
     objective = best.makespan(compiled)
     if outcome.optimal and own:
@@ -517,16 +562,34 @@ def exact_result(
             f"{solver}: bound {bound} ds above the makespan {objective} ds of its own schedule"
             ": a bug; report it with the instance"
         )
-    if not own and trace is not None:
-        trace = [(round(fr.ready_s, 4), float(objective))]
+    trace = _trace_ending_at(log, fr, objective)
     return Result(
         solver,
         variant,
-        "optimal" if bound == objective else "time_limit",
+        Status.OPTIMAL if bound == objective else Status.FEASIBLE,
         objective=objective,
         bound=bound,
         runtime_s=budget.elapsed(),
         schedule=plan_to_schedule(compiled, best),
         stats=stats,
         trace=trace,
+        stop_reason=StopReason.PROOF if bound == objective else reason,
     )
+
+
+def _trace_ending_at(
+    log: IncumbentLog | None, fr: Frame, objective: int
+) -> list[tuple[float, float]]:
+    """The incumbent trace: the start plan when it was known (if there is one), then the
+    solver's improving plans; its last point is ``objective`` (a solver's plan read back may
+    be shorter than the objective it reported, never longer)."""
+    points: list[tuple[float, float]] = []
+    if fr.plan is not None:
+        points.append((round(fr.ready_s, 4), float(fr.horizon)))  # horizon = its makespan
+    for t, v in log.points if log is not None else []:
+        if (not points or v < points[-1][1]) and v >= objective:
+            points.append((t, v))
+    if not points or points[-1][1] != objective:
+        at = points[-1][0] if points else round(fr.ready_s, 4)
+        points.append((at, float(objective)))
+    return points

@@ -81,21 +81,32 @@ every variable; the result (:func:`formulation.common.exact_result`) is never wo
 ``options.time_limit`` is wall time from the start of :func:`solve` (building the model
 included). ``stats`` keeps the CP-SAT status, horizon, start source, root bound, branches,
 deterministic time and the incumbent trace.
+
+Parameters (:data:`CpsatParams`, issue 32): the model's switches ``symmetry`` and ``workload``
+(:class:`CpsatModelParams`) and every scalar field of OR-Tools ``SatParameters`` with its
+protobuf type, generated from the descriptor (so a new OR-Tools field needs no edit; an enum by
+name or number; repeated and message fields refused). The given SatParameters fields are set
+last, through the protobuf's text format, so they override the defaults above (``--workers``,
+the seed, the gaps); ``stats["params"]`` holds the given keys as the solve used them, read back
+from the model and from the solver's own parameters.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any, ClassVar, Literal
 
 from ortools.sat.python import cp_model
+from pydantic import BeforeValidator, Field, create_model, model_validator
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
-from easdst.result import Result, Variant
+from easdst.params import ParamError, SolverParams
+from easdst.result import IncumbentLog, Result, Variant
+from easdst.stop import StopReason
 from formulation.bounds import min_setup, min_setup_drain
 from formulation.common import (
     Budget,
@@ -112,7 +123,117 @@ from formulation.common import (
 
 DEFAULT_TIME_LIMIT = 60.0
 DEPOT = 0
-MODEL_PARAMS = ("symmetry", "workload")  # options.params that switch model parts, not CP-SAT
+
+
+# ---------------------------------------------------------------------- parameters
+class CpsatModelParams(SolverParams):
+    """The switches of the redundant families (module docstring): model parts, not CP-SAT's."""
+
+    symmetry: bool = True
+    """Order identical robots (``_symmetry``)."""
+    workload: bool = False
+    """Per-robot busy-time and energy totals (``_robot_workload``)."""
+
+    passthrough: ClassVar[str] = (
+        "Every field of OR-Tools SatParameters passes through with its own type "
+        "(e.g. num_workers=2, max_deterministic_time=5, search_branching=FIXED_SEARCH; "
+        "an enum by name or number); repeated and message fields are refused."
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_lists(cls, data: Any) -> Any:
+        for key in data if isinstance(data, Mapping) else ():
+            if key in _SAT_LISTS:
+                raise ParamError(key, "cannot be set: a repeated or message field of SatParameters")
+        return data
+
+
+def _sat_descriptor() -> Any:
+    from ortools.sat import sat_parameters_pb2
+
+    return sat_parameters_pb2.SatParameters.DESCRIPTOR
+
+
+def _is_list(f: Any) -> bool:
+    repeated = f.is_repeated if hasattr(f, "is_repeated") else f.label == f.LABEL_REPEATED
+    return bool(repeated) or f.type == f.TYPE_MESSAGE
+
+
+_SAT_LISTS = frozenset(f.name for f in _sat_descriptor().fields if _is_list(f))
+
+
+def _enum_name(numbers: dict[int, str]) -> Callable[[Any], Any]:
+    """A SatParameters enum value by name (any case) or number, as its name."""
+
+    def convert(value: Any) -> Any:
+        if isinstance(value, str) and value.strip().lstrip("-").isdigit():
+            value = int(value)
+        if isinstance(value, int) and not isinstance(value, bool):
+            return numbers.get(value, value)
+        return value.strip().upper() if isinstance(value, str) else value
+
+    return convert
+
+
+def _sat_field(f: Any) -> tuple[Any, Any]:
+    """The pydantic type and default of one scalar SatParameters field."""
+    if f.type == f.TYPE_ENUM:
+        numbers = {v.number: v.name for v in f.enum_type.values}
+        kind: Any = Annotated[
+            Literal[tuple(numbers.values())],  # type: ignore[valid-type]
+            BeforeValidator(_enum_name(numbers)),
+        ]
+        return kind, numbers.get(f.default_value, f.default_value)
+    widths = {f.TYPE_INT32: 31, f.TYPE_INT64: 63}
+    if f.type in widths:
+        bits = widths[f.type]
+        return Annotated[int, Field(ge=-(2**bits), le=2**bits - 1)], f.default_value
+    kinds = {f.TYPE_BOOL: bool, f.TYPE_DOUBLE: float, f.TYPE_FLOAT: float, f.TYPE_STRING: str}
+    return kinds[f.type], f.default_value
+
+
+def _cpsat_params() -> type[CpsatModelParams]:
+    """:class:`CpsatModelParams` plus every scalar field of OR-Tools ``SatParameters``, each
+    with its protobuf type and default (generated from the descriptor, so a new OR-Tools
+    field needs no edit here)."""
+    fields = {f.name: _sat_field(f) for f in _sat_descriptor().fields if not _is_list(f)}
+    model = create_model(  # type: ignore[call-overload]
+        "CpsatParams", __base__=CpsatModelParams, __module__=__name__, **fields
+    )
+    model.passthrough_fields = frozenset(fields)
+    return model  # type: ignore[no-any-return]
+
+
+#: The params of ``cpsat``: the model switches, then SatParameters passed through.
+CpsatParams = _cpsat_params()
+
+
+def _pass_through(prm: Any, params: CpsatModelParams) -> None:
+    """Set the SatParameters fields given in ``params`` on the solver's ``prm`` (through the
+    protobuf's own text format, which takes every field type, enums by name)."""
+    from google.protobuf import text_format
+    from ortools.sat import sat_parameters_pb2
+
+    given = {k: v for k, v in params.given().items() if k in type(params).passthrough_fields}
+    if not given:
+        return
+    text = text_format.MessageToString(sat_parameters_pb2.SatParameters(**given))
+    if not prm.merge_text_format(text):
+        raise SolverError(f"CP-SAT refuses the parameters {text!r}", field="params")
+
+
+def _applied(params: CpsatModelParams, model: CpSatModel, solver: Any) -> dict[str, Any]:
+    """The given params as the solve used them (``stats["params"]``): each switch read back
+    from the model, each SatParameters field from the solver (an enum as its name)."""
+    out: dict[str, Any] = {}
+    for key in params.given():
+        if key in type(params).passthrough_fields:
+            value = getattr(solver.parameters, key)
+            out[key] = value if isinstance(value, bool | int | float | str) else value.name
+        else:
+            out[key] = getattr(model, key)
+    return out
 
 
 @dataclass
@@ -676,38 +797,32 @@ class _PlanState:
 
 # ---------------------------------------------------------------------- solve
 class _IncumbentTrace(cp_model.CpSolverSolutionCallback):
-    """Records ``[seconds since the solve call began, makespan]`` of every improving solution.
+    """Writes every improving solution into the solve's :class:`easdst.result.IncumbentLog`
+    (seconds since the solve began, makespan). Observing solutions does not change CP-SAT's
+    search."""
 
-    The benchmark's solver comparison reads it as ``result.trace`` (time to reach 1 % of
-    the reference). Observing solutions does not change CP-SAT's search.
-    """
-
-    def __init__(self, offset: float) -> None:
+    def __init__(self, log: IncumbentLog) -> None:
         super().__init__()
-        self.offset = offset
-        self.points: list[list[float]] = []
+        self.log = log
 
     def on_solution_callback(self) -> None:
-        self.points.append(
-            [round(self.offset + self.wall_time, 4), int(round(self.objective_value))]
-        )
+        self.log.record(int(round(self.objective_value)))
 
 
-def _solver(options: SolveOptions, seconds: float) -> cp_model.CpSolver:
+def _solver(options: SolveOptions, budget: Budget) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
     prm = solver.parameters
-    prm.max_time_in_seconds = seconds
+    seconds, work = budget.for_solver(), budget.work
+    if seconds is not None:
+        prm.max_time_in_seconds = seconds
+    if work is not None:  # SPEC 13: deterministic work, bit-identical on any machine
+        prm.max_deterministic_time = max(1e-3, work)
     prm.num_workers = max(1, int(options.workers))
     prm.random_seed = int(options.seed)
     prm.relative_gap_limit = 0.0
     prm.absolute_gap_limit = 0.5  # integer objective: a gap below 1 is a proof
     prm.log_search_progress = bool(options.log)
-    for key, value in options.params.items():
-        if key in MODEL_PARAMS:
-            continue
-        if not hasattr(prm, key):
-            raise SolverError(f"unknown CP-SAT parameter {key!r}", field="params")
-        setattr(prm, key, value)
+    _pass_through(prm, CpsatParams.parse("cpsat", options.params))  # last: the user's word
     return solver
 
 
@@ -727,27 +842,40 @@ def _outcome(model: CpSatModel, solver: cp_model.CpSolver, status: Any) -> Outco
 
 
 def _run(
-    compiled: CompiledInstance, options: SolveOptions, fr: Frame, budget: Budget
+    compiled: CompiledInstance,
+    options: SolveOptions,
+    fr: Frame,
+    budget: Budget,
+    log: IncumbentLog,
 ) -> tuple[Outcome, dict[str, Any]]:
-    flags = {k: bool(options.params[k]) for k in MODEL_PARAMS if k in options.params}
+    params = CpsatParams.parse("cpsat", options.params)
+    flags = {"symmetry": params.symmetry, "workload": params.workload}
     model = CpSatModel(compiled, options.variant, fr.horizon, fr.bound, **flags, budget=budget)
     if fr.plan is not None:
         model.warm_start(fr.plan)
     budget.check("building the model")
-    solver = _solver(options, budget.for_solver())
-    trace = _IncumbentTrace(budget.elapsed())
-    status = solver.solve(model.model, trace)
+    solver = _solver(options, budget)
+    status = solver.solve(model.model, _IncumbentTrace(log))
+    dtime = solver.response_proto.deterministic_time
+    budget.clock.spend(dtime)
     stats: dict[str, Any] = {
         "cp_status": solver.status_name(status),
         "branches": solver.num_branches,
-        "deterministic_time": round(solver.response_proto.deterministic_time, 2),
+        "deterministic_time": round(dtime, 2),
     }
-    return _outcome(model, solver, status), stats
+    if params.given():
+        stats["params"] = _applied(params, model, solver)
+    outcome = _outcome(model, solver, status)
+    if not outcome.optimal and not outcome.infeasible:
+        limit = solver.parameters.max_deterministic_time
+        outcome.stopped_by = StopReason.WORK if dtime >= 0.999 * limit else StopReason.TIME
+    return outcome, stats
 
 
 def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """Solve ``compiled`` exactly for ``options.variant`` with CP-SAT (module docstring)."""
-    budget = Budget(float(options.time_limit or DEFAULT_TIME_LIMIT))
+    budget = Budget.of(options, DEFAULT_TIME_LIMIT)
+    log = IncumbentLog(options.t0)
     variant = options.variant
     fr = frame(compiled, variant, options.warm_start, budget)
     if fr.infeasible:
@@ -755,7 +883,8 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         result.message = fr.infeasible
         return result
     try:
-        outcome, stats = _run(compiled, options, fr, budget)
+        outcome, stats = _run(compiled, options, fr, budget, log)
     except OutOfTime as stop:
-        outcome, stats = Outcome(termination=f"time limit while {stop.stage}"), {"incumbents": []}
-    return exact_result(compiled, "cpsat", variant, fr, outcome, budget, stats)
+        outcome = Outcome(termination=f"time limit while {stop.stage}", stopped_by=StopReason.TIME)
+        stats = {}
+    return exact_result(compiled, "cpsat", variant, fr, outcome, budget, stats, log)

@@ -23,14 +23,39 @@ The LP relaxes a schedule to one path per robot through the task graph (SPEC sec
 Energy rows are divided by ``max(charge_rate)`` (mJ to ds-equivalents) for conditioning. The
 LP optimum is a valid lower bound; we report ``ceil(value - 1e-6 * max(1, value))``. Decision:
 Pyomo is not used (the issue measured 11.8 s to build this LP at M = 80 through Pyomo).
+
+Budgets (SPEC section 13): ``seconds`` is in the units of the caller's
+:class:`easdst.stop.Meter` (``meter``). Without a meter, or on a wall meter, it is HiGHS's
+``time_limit``. On a work meter it is **virtual seconds**: the LP gets iteration limits
+(``ipm_iteration_limit``, ``simplex_iteration_limit``) that this much work allows at the fixed
+rates :data:`LP_IPM_S` and :data:`LP_SIMPLEX_S`, the work it did (its iterations and its
+build, :func:`lp_work`) is charged to the meter, and the branch and bound stops when the
+meter reaches its budget, so the bound is bit-identical on any machine and load; a wall part
+of the meter's rule stays a safety cap (HiGHS ``time_limit``).
 """
 
 from __future__ import annotations
+
+import math
+import time
+from typing import Any
 
 import numpy as np
 
 from easdst.compiled import CompiledInstance
 from easdst.result import Variant
+from easdst.stop import Meter
+
+#: Work rates of an LP under a work rule (virtual seconds per unit). Measured on this
+#: machine (2 cores, HiGHS 1.16 IPM with crossover, one thread, quiet): 26 flow LPs from
+#: 194 to 135,019 nonzeros (synthetic N = 2..6, M = 6..50, paper-a M = 40, paper-c N = 6,
+#: M = 16; fixed/free, EA/EU) took 1.2e-7 .. 3.7e-7 s per IPM iteration and nonzero (median
+#: 2.0e-7), and the dual simplex of the branch and bound 1.4e-9 s per iteration and nonzero.
+LP_IPM_S = 2.0e-7
+#: ... per simplex (or crossover) iteration and nonzero.
+LP_SIMPLEX_S = 1.5e-9
+#: ... per nonzero to build the arrays and load them into HiGHS (measured 0.9-1.6 us).
+LP_BUILD_S = 1.2e-6
 
 
 class _Builder:
@@ -80,13 +105,12 @@ class _Builder:
         self.row_lo.extend([lo] * k)
         self.row_hi.extend([hi] * k)
 
-    def model(self, seconds: float | None):
-        """The LP as a ``highspy.Highs`` object (IPM with crossover, one thread, quiet)."""
+    def model(self, seconds: float | None, meter: Meter | None = None):
+        """The LP as a ``highspy.Highs`` object (IPM with crossover, one thread, quiet),
+        limited to ``seconds`` in the meter's units (module docstring)."""
         import highspy
 
         h = highspy.Highs()
-        if seconds is not None:
-            h.setOptionValue("time_limit", max(0.1, float(seconds)))
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         h.setOptionValue("solver", "ipm")  # with crossover: 4.1 s against 6.4 s (dual simplex)
@@ -102,33 +126,73 @@ class _Builder:
         rlo = np.array([-inf if np.isinf(x) else x for x in self.row_lo])
         rhi = np.array([inf if np.isinf(x) else x for x in self.row_hi])
         h.addRows(n_rows, rlo, rhi, len(vals), starts, cols.astype(np.int32), vals)
+        if meter is not None and meter.virtual:  # the build draws from the same budget
+            build = LP_BUILD_S * len(vals)
+            meter.charge(build)
+            seconds = None if seconds is None else seconds - build
+        limit_lp(h, seconds, meter)
         return h
 
-    def solve(self, seconds: float | None = None) -> float | None:
-        """The LP optimum; with binaries (``self.integer``), :func:`_branch_and_bound`'s bound."""
-        import time
-
-        t0 = time.perf_counter()
-        h = self.model(seconds)
-        value = _optimum(h)
-        self.root = (value, time.perf_counter() - t0)  # the LP without the binaries
+    def solve(self, seconds: float | None = None, meter: Meter | None = None) -> float | None:
+        """The LP optimum; with binaries (``self.integer``), :func:`_branch_and_bound`'s bound.
+        ``seconds`` in ``meter``'s units (module docstring)."""
+        now = meter.now if meter is not None else time.perf_counter
+        t0, w0 = now(), time.perf_counter()
+        h = self.model(seconds, meter)
+        value = _optimum(h, meter)
+        self.root = (value, time.perf_counter() - w0)  # the LP without the binaries
         if value is None or not self.integer:
             return value
-        left = None if seconds is None else seconds - (time.perf_counter() - t0)
-        bound = _branch_and_bound(h, np.array(self.integer, dtype=np.int32), value, left)
+        left = None if seconds is None else seconds - (now() - t0)
+        bound = _branch_and_bound(h, np.array(self.integer, dtype=np.int32), value, left, meter)
         return None if not np.isfinite(bound) else bound  # every case infeasible: no claim
 
 
-def _optimum(h) -> float | None:
+def limit_lp(h: Any, seconds: float | None, meter: Meter | None = None) -> None:
+    """Limit the next run of ``h`` to ``seconds`` in ``meter``'s units: HiGHS's ``time_limit``
+    on the wall clock; iteration limits at the fixed rates on a work meter (module
+    docstring), with its wall part, if any, as ``time_limit`` (a safety cap)."""
+    if meter is None or not meter.virtual:
+        if seconds is not None:
+            h.setOptionValue("time_limit", h.getRunTime() + max(0.1, float(seconds)))
+        return
+    wall = meter.clock.stop.time_limit
+    if wall is not None:  # HiGHS's clock runs over all runs of the object
+        h.setOptionValue("time_limit", h.getRunTime() + max(0.05, meter.clock.time_left()))
+    if seconds is None:
+        return
+    nnz = max(1, int(h.getNumNz()))
+    budget = max(0.0, float(seconds))
+    h.setOptionValue("ipm_iteration_limit", _iterations(budget / (LP_IPM_S * nnz)))
+    h.setOptionValue("simplex_iteration_limit", _iterations(budget / (LP_SIMPLEX_S * nnz)))
+
+
+def _iterations(count: float) -> int:
+    return int(min(2**31 - 1, max(0, math.floor(count))))
+
+
+def lp_work(h: Any) -> float:
+    """Virtual seconds of the last run of ``h``: its IPM iterations at :data:`LP_IPM_S`, its
+    simplex and crossover iterations at :data:`LP_SIMPLEX_S`, per nonzero."""
+    info, nnz = h.getInfo(), max(1, int(h.getNumNz()))
+    simplex = max(0, info.simplex_iteration_count) + max(0, info.crossover_iteration_count)
+    return nnz * (LP_IPM_S * max(0, info.ipm_iteration_count) + LP_SIMPLEX_S * simplex)
+
+
+def _optimum(h: Any, meter: Meter | None = None) -> float | None:
     import highspy
 
     h.run()
+    if meter is not None:
+        meter.charge(lp_work(h))
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
     return float(h.getInfo().objective_function_value)
 
 
-def _branch_and_bound(h, binaries: np.ndarray, root: float, seconds: float | None) -> float:
+def _branch_and_bound(
+    h: Any, binaries: np.ndarray, root: float, seconds: float | None, meter: Meter | None = None
+) -> float:
     """Best-first branch and bound over the 0/1 columns ``binaries`` of the solved LP ``h``.
 
     Nodes fix some binaries (column bounds) and re-solve by dual simplex from the last basis.
@@ -137,14 +201,18 @@ def _branch_and_bound(h, binaries: np.ndarray, root: float, seconds: float | Non
     a valid lower bound when the search stops early (time limit) too. Decision: not HiGHS's own
     MIP solver, which spent 40 of its 85 s in sub-MIP heuristics on B-n6 (the 6 binaries need
     5 nodes); this loop needs nothing but the LP re-solves.
+
+    ``seconds`` is in ``meter``'s units: on a work meter every node's simplex iterations are
+    charged (:func:`lp_work`) and the search stops when they reach ``seconds``, a budget in
+    deterministic work instead of wall time (and at the meter's wall cap, if any).
     """
     import heapq
     import itertools
-    import time
 
     import highspy
 
-    t0 = time.perf_counter()
+    now = meter.now if meter is not None else time.perf_counter
+    t0 = now()
     h.setOptionValue("solver", "simplex")
     best_leaf = np.inf
     heap: list[tuple[float, int, dict[int, float]]] = []
@@ -166,16 +234,15 @@ def _branch_and_bound(h, binaries: np.ndarray, root: float, seconds: float | Non
         parent, _, fixed = heap[0]
         if parent >= best_leaf:
             return best_leaf  # every open node is at least as high
-        left = None if seconds is None else seconds - (time.perf_counter() - t0)
-        if left is not None and left <= 0:
+        left = None if seconds is None else seconds - (now() - t0)
+        if (left is not None and left <= 0) or (meter is not None and meter.expired()):
             return min(best_leaf, parent)
         heapq.heappop(heap)
         lo = np.array([fixed.get(int(c), 0.0) for c in binaries])
         hi = np.array([fixed.get(int(c), 1.0) for c in binaries])
         h.changeColsBounds(len(binaries), binaries, lo, hi)
-        if left is not None:  # HiGHS's clock runs over all runs of the object
-            h.setOptionValue("time_limit", h.getRunTime() + max(0.1, left))
-        value = _optimum(h)
+        limit_lp(h, left, meter)
+        value = _optimum(h, meter)
         if value is None:
             if h.getModelStatus() != highspy.HighsModelStatus.kInfeasible:
                 return min(best_leaf, parent)  # time limit or failure: stop, still valid
@@ -202,8 +269,11 @@ def flow_lp_value(
     seconds: float | None = None,
     split: bool = False,
     builder: _Builder | None = None,
+    *,
+    meter: Meter | None = None,
 ) -> float | None:
-    """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time.
+    """The LP optimum (ds), or None when the LP is infeasible, fails or runs out of time
+    (``seconds`` in ``meter``'s units, module docstring).
 
     ``split`` (EA, ``charging=full``): one binary per robot, "charges at least once"; a robot
     that does not charge gets no charging time, one that does at least
@@ -321,7 +391,7 @@ def flow_lp_value(
             cap = float(compiled.capacity[c])
             wc = np.concatenate(w_at[c])
             b.add_row(np.append(wc, T), np.append(np.ones(len(wc)), -cap), -np.inf, -cap * tail)
-    return b.solve(seconds)
+    return b.solve(seconds, meter)
 
 
 def _charge_split(b: _Builder, robot_w: list[tuple[int, float]], floor: float) -> None:
@@ -348,15 +418,18 @@ def splits(compiled: CompiledInstance, variant: Variant) -> bool:
 
 
 def split_bounds(
-    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
+    compiled: CompiledInstance,
+    variant: Variant,
+    seconds: float | None = None,
+    *,
+    meter: Meter | None = None,
 ) -> tuple[int, float, int, float]:
     """One build and solve for both rungs: (flow LP bound, its seconds, charge-split bound,
-    total seconds); each 0 when nothing was proven in time."""
-    import time
-
+    total seconds); each 0 when nothing was proven in time (``seconds`` in ``meter``'s units,
+    module docstring; the returned seconds are wall time)."""
     t0 = time.perf_counter()
     b = _Builder()
-    value = flow_lp_value(compiled, variant, seconds, split=True, builder=b)
+    value = flow_lp_value(compiled, variant, seconds, split=True, builder=b, meter=meter)
     root, root_s = b.root
     return _rounded(root), root_s, _rounded(value), time.perf_counter() - t0
 
@@ -368,7 +441,12 @@ def _rounded(value: float | None) -> int:
 
 
 def flow_lp_bound(
-    compiled: CompiledInstance, variant: Variant, seconds: float | None = None
+    compiled: CompiledInstance,
+    variant: Variant,
+    seconds: float | None = None,
+    *,
+    meter: Meter | None = None,
 ) -> int:
-    """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing in ``seconds``)."""
-    return _rounded(flow_lp_value(compiled, variant, seconds))
+    """:func:`flow_lp_value` rounded up safely (0 when the LP gives nothing in ``seconds``,
+    in ``meter``'s units)."""
+    return _rounded(flow_lp_value(compiled, variant, seconds, meter=meter))

@@ -50,14 +50,30 @@ shortest path with energy labels over subsets (an RCSPP per robot and dual vecto
 not build in the time given; the master with strengthened DP cuts is the smaller step. Measured
 results and the gaps it leaves are in ``results/exact/certified_gap.md``.
 
-``options.params``: ``partition`` (default True) adds the DP min-max partition bound at the
-root when M <= 12, ``rush`` (default True) the early-rush enumeration (tests switch both off
-to exercise the master and the subproblems).
+``options.params`` (:class:`LbbdParams`): ``partition`` (default True) adds the DP min-max
+partition bound at the root when M <= 12, ``rush`` (default True) the early-rush enumeration
+(tests switch both off to exercise the master and the subproblems); ``warm_ig`` is read by the
+registry, which runs ``ig`` first. ``stats["params"]`` records the keys given.
 
-Time: ``options.time_limit`` (default 60 s) is wall time from the call; every CP-SAT call gets
-at most what is left. Status ``optimal`` only when the bound reaches the objective;
-``time_limit`` otherwise (with the best schedule and the best valid bound: the root ladder, the
-master's bound).
+Budget (SPEC section 13): one stop rule, ``options.stop`` (default 60 s of wall time), read
+through an :class:`easdst.stop.Meter`: every phase's deadline, share and CP-SAT limit is in its
+``now()`` units. With a wall part only, that is wall seconds from ``options.t0`` and every
+CP-SAT call gets at most what is left. With a work part (``stop.work``, deterministic seconds)
+``now()`` is **virtual seconds**: each CP-SAT call is limited by and charged its deterministic
+time, and every other step is charged at a fixed rate (the ``*_S`` constants below: DP calls,
+LNS moves, chain-value refutations, model builds, the rush's nodes and tables, the LPs' and
+pricings' work of :mod:`formulation.flow_lp` and :mod:`formulation.colgen`), so a run with a
+seed is bit-identical on every machine and load; a wall part beside it is a safety cap that
+ends the solve wherever it is checked (``stop_reason = "time"``). ``no_improvement`` counts
+master rounds (or LNS restarts above :data:`MASTER_MAX_TASKS`) without a better schedule;
+``first_feasible`` returns the start schedule.
+
+Status (:class:`easdst.result.Status`): ``optimal`` only when the bound reaches the
+objective; ``feasible`` otherwise (with the best schedule and the best valid bound: the root
+ladder, the master's bound); ``infeasible`` only with a proof (the master's, or a valid bound
+above the latest deadline, as in the exact models' frame: :func:`_no_schedule`);
+``no_solution`` without a schedule and without a proof. The incumbent trace is ``Result.trace`` (an
+:class:`easdst.result.IncumbentLog`), ending at the objective.
 """
 
 from __future__ import annotations
@@ -69,13 +85,16 @@ from typing import Any
 
 import numpy as np
 from ortools.sat.python import cp_model
+from pydantic import Field
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder.charging_dp import Charge, RobotDP, RobotPlan
 from easdst.decoder.greedy import greedy_assignment
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
-from easdst.result import Result, RobotSchedule, Schedule, Variant
+from easdst.params import SolverParams
+from easdst.result import IncumbentLog, Result, RobotSchedule, Schedule, Status, Variant
+from easdst.stop import Clock, Meter, Stop, StopReason
 from easdst.verify import verify
 from formulation.bounds import (
     LP_MAX_ARCS,
@@ -85,6 +104,18 @@ from formulation.bounds import (
     min_setup_drain,
     partition_bound,
 )
+
+
+class LbbdParams(SolverParams):
+    """The settings of ``lbbd`` (module docstring)."""
+
+    partition: bool = True
+    """Add the DP min-max partition bound at the root (M <= 12)."""
+    rush: bool = True
+    """Run the early-rush enumeration on small instances whose fleet must charge."""
+    warm_ig: float = Field(0.0, ge=0)
+    """Seconds of ``ig`` first, whose schedule warm-starts ``lbbd`` (read by the registry)."""
+
 
 DEFAULT_TIME_LIMIT = 60.0
 #: Shares of the time limit: LNS on the incumbent, exact polish of its assignment (CP-SAT),
@@ -142,11 +173,137 @@ RUSH_JUMP_MIN_S = 1.0
 #: steps to a far incumbent, 5107 -> 5474, was predicted at 220 s and not done in 331 s).
 RUSH_JUMP_MAX_STEPS = 3
 #: The listing keeps at most this many candidates (the chain value refutes them at about
-#: 0.5 ms each; 200,000 overflowed at seed 0 with a target 30 ds above the incumbent found).
+#: 0.5 ms each; 200,000 overflowed at seed 0 with a target 30 ds above the incumbent found),
+#: and no more than turning them into assignments (:data:`RUSH_CANDIDATE_S` each, not
+#: interruptible) would take of this share of the time left (a 10 s limit: 227,000).
 RUSH_MAX_CANDIDATES = 1_000_000
+RUSH_CANDIDATE_SHARE = 0.25
+#: The early rush only when its tables (:data:`RUSH_TABLE_S` per robot and subset, not
+#: interruptible) are predicted to take at most this share of the time left (N = 6, M = 16:
+#: about 3 s, which alone broke a 1 s limit).
+RUSH_TABLE_SHARE = 0.5
 #: The flow LP in the solve only up to this many robot-arcs (measured: 19,440 at Scenario A
 #: M = 80 solved in its 15 s share, 30,300 at Scenario B N = 6 did not, nor any larger).
 LP_SOLVE_MAX_ARCS = 25_000
+
+# Work rates (module docstring, "Budget"): virtual seconds charged per step under a work rule,
+# measured once on this machine (2 cores, one thread, at load 2-2.5 from other work: the
+# least of 3 repeats) so that one virtual second is roughly one second there; CP-SAT calls
+# are charged their own deterministic time. Checked end to end: LNS for 1 virtual second took
+# 0.69-1.38 wall seconds on synthetic N = 3, M = 14, paper-c N = 4/6, M = 12/16 and paper-a
+# M = 40, full and partial charging.
+#: A per-robot DP call (``RobotDP.solve`` or ``bound``): a fixed part (measured 8-20 us, most
+#: of it Python), and a part per task of the sequence and option (direct or a charger; 1.5-6
+#: us, partial charging the dearest).
+DP_CALL_S = 1.2e-5
+DP_TASK_S = 2.0e-6
+#: ... and per charger booking it must fit around (``Evaluator.evaluate``'s later robots).
+DP_BOOKING_S = 1.0e-7
+#: One LNS move's own work besides its two DP calls (copies, draws).
+LNS_MOVE_S = 1.5e-5
+#: One ``Evaluator.evaluate`` besides its DP calls (ordering, bookings; 200 random
+#: assignments took 0.44-1.46x their charge).
+EVALUATE_S = 3.0e-5
+#: One chain-value refutation (:mod:`formulation.chains`; measured 0.07-0.10 ms per call on
+#: 300 early-rush candidates, paper-c N = 4, M = 10-14).
+CHAIN_S = 8.0e-5
+#: Building one CP-SAT model: the subproblem per task and option (direct or a charger;
+#: measured 49-79 us, paper-c N = 4/6, M = 10-14) and the master per assignment variable
+#: (26-49 us).
+SUBPROBLEM_BUILD_S = 6.0e-5
+MASTER_BUILD_S = 3.0e-5
+#: The greedy start (assignment and decode) besides its DP calls, per task (76-141 us).
+GREEDY_S = 8.0e-5
+#: The DP partition bound, per robot and 3^M min-max step (29-127 ns, M = 10-14).
+PARTITION_S = 5.0e-8
+#: The early rush (:func:`_rush_phase`): search nodes per virtual second (measured 2.6e7-3.1e7
+#: per second of the compiled search alone; the wall safety net :data:`RUSH_NODES_PER_S` is
+#: far above it), each listed candidate turned into an assignment (11-12 us), the tables
+#: (subset values, first-charge options: 7.4-10.7 us per robot and subset), and a search's
+#: own rows of them (0.05-0.33 us per robot and subset).
+RUSH_WORK_NODES_PER_S = 2.5e7
+RUSH_CANDIDATE_S = 1.1e-5
+RUSH_TABLE_S = 8.0e-6
+RUSH_SETUP_S = 3.0e-7
+#: Each CP-SAT call besides its deterministic time (copying the model, setting up the search:
+#: 196 master and subproblem calls at paper-c N = 4, M = 12 each took 1.4-4 ms more wall time
+#: than their deterministic time, median 2.2 ms). CP-SAT's deterministic second itself ran at
+#: 2.3-4 wall seconds on this machine for the full model, which is its unit, not ours to scale.
+CPSAT_CALL_S = 2.0e-3
+
+
+# ============================================================================ the budget
+@dataclass
+class _Run:
+    """What every phase of one solve shares (module docstring, "Budget"): the meter of its stop
+    rule, the incumbent log, the stats, and which part of the rule ended it early."""
+
+    meter: Meter
+    log: IncumbentLog
+    stats: dict[str, Any]
+    no_improvement: int | None = None
+    ended: StopReason | None = None
+
+    @property
+    def safety(self) -> float:
+        """Seconds kept free at the end: :data:`SAFETY_S` on the wall clock, none in virtual
+        seconds (no wall limit is at stake there)."""
+        return 0.0 if self.meter.virtual else SAFETY_S
+
+    def out(self, deadline: float) -> bool:
+        """True when ``deadline`` (``meter.now()`` units) or the wall safety cap has passed."""
+        if self.meter.virtual and self.meter.expired():
+            self.ended = StopReason.TIME
+            return True
+        return self.meter.now() >= deadline
+
+    def record(self, best: Evaluated | None) -> None:
+        """Log ``best`` in the incumbent trace (ignored unless it improves)."""
+        if best is not None:
+            self.log.record(best.makespan)
+
+
+def _charge_cpsat(meter: Meter, solver: cp_model.CpSolver) -> None:
+    """Charge a finished CP-SAT call: its deterministic time and :data:`CPSAT_CALL_S`."""
+    meter.charge_cpsat(solver.response_proto)
+    meter.charge(CPSAT_CALL_S)
+
+
+class _MeteredDP(RobotDP):
+    """The per-robot DP, each call charged to ``meter`` (:data:`DP_CALL_S`, :data:`DP_TASK_S`,
+    :data:`DP_BOOKING_S`; a no-op on the wall clock)."""
+
+    def __init__(
+        self,
+        compiled: CompiledInstance,
+        variant: Variant | None = None,
+        monotone: bool = False,
+        meter: Meter | None = None,
+    ) -> None:
+        super().__init__(compiled, variant, monotone)
+        self.meter = meter
+        self.options = 1 + len(self.ch_node)
+
+    def _charge(self, tasks: Any, bookings: Any = None) -> None:
+        if self.meter is not None and self.meter.virtual:
+            books = sum(len(v) for v in bookings.values()) if bookings else 0
+            cost = DP_CALL_S + DP_TASK_S * len(tasks) * self.options + DP_BOOKING_S * books
+            self.meter.charge(cost)
+
+    def solve(  # type: ignore[override]
+        self,
+        robot: int,
+        tasks: Any,
+        bookings: Any = None,
+        release: Any = None,
+        limit: int | None = None,
+    ) -> RobotPlan | None:
+        self._charge(tasks, bookings)
+        return super().solve(robot, tasks, bookings=bookings, release=release, limit=limit)
+
+    def bound(self, robot: int, tasks: Any) -> int | None:
+        self._charge(tasks)
+        return super().bound(robot, tasks)
 
 
 # ============================================================================ evaluation
@@ -163,11 +320,16 @@ class Evaluated:
 
 
 class Evaluator:
-    """Turns an assignment into a capacity- and Eq 17-feasible schedule with the DP."""
+    """Turns an assignment into a capacity- and Eq 17-feasible schedule with the DP; its DP
+    calls and evaluations are charged to ``meter`` (module docstring, "Budget")."""
 
-    def __init__(self, compiled: CompiledInstance, variant: Variant) -> None:
+    def __init__(
+        self, compiled: CompiledInstance, variant: Variant, meter: Meter | None = None
+    ) -> None:
         self.compiled, self.variant = compiled, variant
-        self.dp = RobotDP(compiled, variant)
+        #: the solve's meter (a wall clock without a limit when none is given)
+        self.meter = meter if meter is not None else Meter(Clock())
+        self.dp = _MeteredDP(compiled, variant, meter=self.meter)
 
     def tasks_of(self, assign: np.ndarray) -> list[list[int]]:
         return [
@@ -181,6 +343,7 @@ class Evaluator:
     def evaluate(self, assign: np.ndarray, limit: int | None = None) -> Evaluated | None:
         """A feasible schedule of ``assign`` (robots booked in order of first charge), or None."""
         compiled = self.compiled
+        self.meter.charge(EVALUATE_S)
         tasks = self.tasks_of(assign)
         free = [self.dp.solve(r, ts, limit=limit) for r, ts in enumerate(tasks)]
         if any(p is None for p in free):
@@ -385,12 +548,17 @@ def solve_fixed_assignment(
     upper: int,
     seconds: float,
     hint: Evaluated | None = None,
+    meter: Meter | None = None,
 ) -> tuple[str, int | None, int, Evaluated | None]:
     """Solve one assignment exactly below ``upper``: (status, value, bound, schedule).
 
     ``status``: ``optimal`` (value = its optimum), ``infeasible`` (no schedule below
-    ``upper``), ``unknown`` (stopped; ``bound`` is what it proved).
+    ``upper``), ``unknown`` (stopped; ``bound`` is what it proved). ``seconds`` is in
+    ``meter``'s units (wall seconds without one); on a work meter the call is limited by and
+    charged its deterministic time, and the model's build :data:`SUBPROBLEM_BUILD_S`.
     """
+    if meter is not None:
+        meter.charge(SUBPROBLEM_BUILD_S * compiled.n_tasks * (1 + compiled.n_chargers))
     md, v = fixed_assignment_model(compiled, variant, assign, lower, upper)
     if hint is not None:
         for p in hint.plans:
@@ -402,8 +570,13 @@ def solve_fixed_assignment(
                         md.add_hint(v["choice"][j, c], j in charged and charged[j].charger == c)
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    solver.parameters.max_time_in_seconds = max(0.05, seconds)
+    if meter is None:
+        solver.parameters.max_time_in_seconds = max(0.05, seconds)
+    else:
+        meter.cpsat(solver.parameters, seconds)
     status = solver.solve(md)
+    if meter is not None:
+        _charge_cpsat(meter, solver)
     if status == cp_model.INFEASIBLE:
         return "infeasible", None, upper, None
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
@@ -425,10 +598,11 @@ def lns(
     capacity-relaxed DP ends does not grow; every improvement of the latest end is checked by
     :meth:`Evaluator.evaluate` (capacity and Eq 17) before it becomes the incumbent. After
     ``20 * M`` moves without a strict gain, three random relocations perturb the current point.
-    Stops at ``deadline``, at ``floor`` (a lower bound), or after ``max(2000, 300 M)`` moves
-    without a new incumbent.
+    Stops at ``deadline`` (on ``ev.meter``'s clock; each move is charged :data:`LNS_MOVE_S`
+    besides its DP calls, and the wall safety cap of a work rule stops it too), at ``floor`` (a
+    lower bound), or after ``max(2000, 300 M)`` moves without a new incumbent.
     """
-    compiled = ev.compiled
+    compiled, meter = ev.compiled, ev.meter
     best = start
     n_r, m = compiled.n_robots, compiled.n_tasks
     if n_r < 2 or m == 0:
@@ -442,7 +616,10 @@ def lns(
     key = (max(cur_ends), sum(cur_ends))
     stall = 0
     since_best = 0
-    while time.perf_counter() < deadline and best.makespan > floor:
+    while meter.now() < deadline and best.makespan > floor:
+        if meter.virtual and meter.expired():
+            break
+        meter.charge(LNS_MOVE_S)
         since_best += 1
         if since_best > max(2000, 300 * m):
             break
@@ -601,6 +778,7 @@ def _start(
     """The best of the warm start (its schedule as it is, and its assignment evaluated by the
     DP) and the greedy assignment evaluated by the DP."""
     cands = []
+    ev.meter.charge(GREEDY_S * compiled.n_tasks)  # greedy assignment and its decode
     best = _warm_schedule(compiled, variant, options.warm_start)
     if options.warm_start is not None and options.warm_start.schedule is not None:
         a = np.array(options.warm_start.schedule.assignment(compiled.n_tasks), dtype=np.int64)
@@ -654,14 +832,20 @@ def _warm_schedule(
 
 
 def _polish(
-    compiled: CompiledInstance, variant: Variant, best: Evaluated, bound: int, seconds: float
+    compiled: CompiledInstance,
+    variant: Variant,
+    best: Evaluated,
+    bound: int,
+    seconds: float,
+    meter: Meter | None = None,
 ) -> Evaluated:
-    """The incumbent's assignment solved exactly (charging times and slots) by CP-SAT."""
-    if seconds <= 0.05:
+    """The incumbent's assignment solved exactly (charging times and slots) by CP-SAT
+    (``seconds`` in ``meter``'s units)."""
+    if seconds <= 0.05 or (meter is not None and meter.virtual and meter.expired()):
         return best
     assign = np.array(best.assign, dtype=np.int64)
     _, _, _, got = solve_fixed_assignment(
-        compiled, variant, assign, bound, best.makespan, seconds, best
+        compiled, variant, assign, bound, best.makespan, seconds, best, meter
     )
     return got if got is not None and got.makespan < best.makespan else best
 
@@ -673,11 +857,13 @@ def _column_bound(
     bound: int,
     seconds: float,
     stats: dict[str, Any],
+    meter: Meter | None = None,
 ) -> int:
-    """The bisection column-generation bound, seeded with the incumbent's routes."""
+    """The bisection column-generation bound, seeded with the incumbent's routes
+    (``seconds`` in ``meter``'s units)."""
     from formulation.colgen import ColumnBound
 
-    cb = ColumnBound(compiled, variant)
+    cb = ColumnBound(compiled, variant, meter=meter)
     for p in best.plans:
         cb.add_route(p.robot, list(p.tasks))
     value = cb.bound(bound, best.makespan, seconds)
@@ -691,30 +877,45 @@ def _monolithic(
     best: Evaluated,
     bound: int,
     deadline: float,
-    stats: dict[str, Any],
-    t0: float,
+    run: _Run,
+    root_work: float = 0.0,
 ) -> tuple[int, Evaluated]:
     """The rest of the time: the full CP-SAT model, hinted with the incumbent.
 
     Its proven bound is valid, so the larger of the two bounds is kept; a better schedule
-    replaces the incumbent (read back into plans for the result).
+    replaces the incumbent (read back into plans for the result). Under a work rule it gets
+    the work left as CP-SAT deterministic seconds (the wall cap, if any, as its wall limit)
+    and is charged its deterministic time plus ``root_work`` (its frame re-solves the root
+    flow LP lbbd was charged that much for).
     """
     from formulation import cpsat
 
-    seconds = deadline - time.perf_counter()
-    if seconds < 1.0:
+    meter, stats = run.meter, run.stats
+    seconds = deadline - meter.now()
+    if seconds < 1.0 or run.out(deadline):
         return bound, best
     warm = Result(
         "lbbd", variant, "feasible", objective=best.makespan, schedule=best.schedule(compiled)
     )
     t1 = time.perf_counter()
-    res = cpsat.solve(compiled, SolveOptions(variant=variant, time_limit=seconds, warm_start=warm))
+    if meter.virtual:
+        wall = meter.clock.stop.time_limit
+        cap = None if wall is None else max(1e-3, meter.clock.time_left())
+        opts = SolveOptions(
+            variant=variant, stop=Stop(work=seconds, time_limit=cap), warm_start=warm, t0=t1
+        )
+    else:
+        opts = SolveOptions(variant=variant, time_limit=seconds, warm_start=warm)
+    res = cpsat.solve(compiled, opts)
+    dtime = float((res.stats or {}).get("deterministic_time", 0.0))
+    meter.charge(dtime + root_work)
     stats["cpsat_phase"] = {
-        "status": res.status,
+        "status": str(res.status),
         "objective": res.objective,
         "bound": res.bound,
         "limit_s": round(seconds, 2),
         "wall_s": round(time.perf_counter() - t1, 2),
+        "deterministic_time": dtime,
     }
     if res.bound is not None:
         bound = max(bound, int(res.bound))
@@ -724,7 +925,7 @@ def _monolithic(
             best = Evaluated(
                 int(res.objective), tuple(res.schedule.assignment(compiled.n_tasks)), plans
             )
-            stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+            run.record(best)
     return bound, best
 
 
@@ -754,7 +955,6 @@ def _plans_of(compiled: CompiledInstance, schedule: Schedule) -> list[RobotPlan]
 
 def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """Solve ``compiled`` for ``options.variant`` (``sequence=fixed``) by LBBD (module docstring)."""
-    t0 = time.perf_counter()
     variant = options.variant
     if variant.sequence != "fixed":
         raise SolverError(
@@ -762,58 +962,84 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             field="--sequence",
             fix="use --sequence fixed, or --solver cpsat for free sequences",
         )
-    limit = float(options.time_limit or DEFAULT_TIME_LIMIT)
+    clock = options.clock(Stop(time_limit=DEFAULT_TIME_LIMIT))
+    meter = Meter(clock)
+    stats: dict[str, Any] = {"iterations": 0, "subproblems": 0}
+    run = _Run(meter, IncumbentLog(options.t0), stats, clock.stop.no_improvement)
+    t0 = meter.start()
+    limit = meter.limit(DEFAULT_TIME_LIMIT)
     deadline = t0 + limit
     rng = np.random.default_rng(options.seed)
-    stats: dict[str, Any] = {"iterations": 0, "subproblems": 0, "incumbents": []}
-    ev = Evaluator(compiled, variant)
+    ev = Evaluator(compiled, variant, meter)
     best = _start(compiled, variant, ev, options)
-    if best is not None:
-        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+    run.record(best)
+    if best is not None and clock.stop.first_feasible:
+        run.ended = StopReason.FIRST_FEASIBLE
+        return _result(compiled, variant, best, lower_bound(compiled, variant, 0.0), run)
     # the flow LP gets a share of the time left (uncapped, it took 1.3-1.6 s of a 1 s limit
     # on the validation case at load 6)
-    root = lower_bound(compiled, variant, LP_SHARE * max(0.0, deadline - time.perf_counter()))
+    spent = meter.now()
+    root = lower_bound(compiled, variant, LP_SHARE * max(0.0, deadline - meter.now()), meter=meter)
     if LP_MAX_ARCS < arc_count(compiled, variant) <= LP_SOLVE_MAX_ARCS:
         # not in lower_bound: give it a share of the time
         from formulation.flow_lp import flow_lp_bound
 
-        left = max(0.0, deadline - time.perf_counter())
-        root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * left))
-    use_partition = _flag(options.params, "partition")
-    part = partition_bound(compiled, variant) if use_partition and compiled.n_tasks <= 12 else None
+        left = max(0.0, deadline - meter.now())
+        root = max(root, flow_lp_bound(compiled, variant, LP_SHARE * left, meter=meter))
+    root_work = meter.now() - spent if meter.virtual else 0.0
+    if best is None and _no_schedule(compiled, root, stats):
+        return _result(compiled, variant, None, root, run)
+    params = LbbdParams.parse("lbbd", options.params)
+    if params.given():
+        stats["params"] = params.given()
+    use_partition = params.partition
+    part = None
+    if use_partition and compiled.n_tasks <= 12:
+        meter.charge(PARTITION_S * compiled.n_robots * 3**compiled.n_tasks)
+        part = partition_bound(compiled, variant)
     root = max(root, part or 0)
     stats["root_bound"] = root
     bound = root
-    rush = best is not None and _rush_applies(compiled, variant, options)
-    if best is not None and best.makespan > bound:
+    if best is None and _no_schedule(compiled, root, stats):
+        return _result(compiled, variant, None, root, run)
+    rush = (
+        best is not None
+        and _rush_applies(compiled, variant, options)
+        and RUSH_TABLE_S * compiled.n_robots * (1 << compiled.n_tasks)
+        <= RUSH_TABLE_SHARE * (deadline - meter.now())
+    )
+    if best is not None and best.makespan > bound and not run.out(deadline):
         warm = options.warm_start is not None
         share = RUSH_LNS_SHARE if rush else (WARM_LNS_SHARE if warm else LNS_SHARE)
-        best = lns(ev, best, min(deadline, time.perf_counter() + share * limit), rng, bound)
-        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+        best = lns(ev, best, min(deadline, meter.now() + share * limit), rng, bound)
+        run.record(best)
         best = _polish(
             compiled,
             variant,
             best,
             bound,
-            min(POLISH_SHARE * limit, deadline - time.perf_counter()),
+            min(POLISH_SHARE * limit, deadline - meter.now()),
+            meter,
         )
-        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
-    if rush and best is not None and best.makespan > bound:
-        bound, best = _rush_phase(compiled, variant, best, bound, deadline, stats, t0)
+        run.record(best)
+    if rush and best is not None and best.makespan > bound and not run.out(deadline):
+        bound, best = _rush_phase(compiled, variant, best, bound, deadline, run)
         if bound < best.makespan:
             bound, best = _monolithic(
-                compiled, variant, best, bound, deadline - SAFETY_S, stats, t0
+                compiled, variant, best, bound, deadline - run.safety, run, root_work
             )
-        return _result(compiled, variant, best, bound, stats, t0)
+        return _result(compiled, variant, best, bound, run)
     if (
         best is not None
         and best.makespan > bound
         and (variant.charging == "full" or not variant.aware)
         and compiled.n_tasks <= COLGEN_MAX_TASKS
+        and not run.out(deadline)
     ):
         share = WARM_COLGEN_SHARE if options.warm_start is not None else COLGEN_SHARE
-        bound = max(bound, _column_bound(compiled, variant, best, bound, share * limit, stats))
-    mono = RobotDP(compiled, variant, monotone=True)
+        columns = _column_bound(compiled, variant, best, bound, share * limit, stats, meter)
+        bound = max(bound, columns)
+    mono = _MeteredDP(compiled, variant, monotone=True, meter=meter)
     horizon = best.makespan if best is not None else int(compiled.deadline.max(initial=0)) + 1
     eligible = np.ones((compiled.n_robots, compiled.n_tasks), dtype=bool)
     for r in range(compiled.n_robots):
@@ -823,29 +1049,54 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     master = _Master(compiled, variant)
     if best is not None and compiled.n_tasks > MASTER_MAX_TASKS:
         # the master does not move the bound at this size in a minute: search instead
-        while time.perf_counter() < deadline - 0.5 and best.makespan > bound:
-            got = lns(ev, best, deadline - 0.5, rng, bound)
+        end = deadline - min(0.5, run.safety)
+        stall = 0
+        while compiled.n_robots > 1 and best.makespan > bound and not run.out(end):
+            got = lns(ev, best, end, rng, bound)
             improved = got.makespan < best.makespan
             best = got
-            if not improved and time.perf_counter() < deadline - 0.5:
+            stall = 0 if improved else stall + 1
+            if run.no_improvement is not None and stall >= run.no_improvement:
+                run.ended = StopReason.NO_IMPROVEMENT
+                break
+            if not improved and not run.out(end):
                 rng = np.random.default_rng(int(rng.integers(1 << 31)))
-        stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+        run.record(best)
     elif best is None or bound < best.makespan:
+        meter.charge(MASTER_BUILD_S * compiled.n_robots * compiled.n_tasks)
         master.build(bound, horizon - 1 if best is not None else horizon, eligible)
         loop_end = t0 + MASTER_UNTIL * limit
-        bound, best = _loop(compiled, variant, master, ev, mono, best, bound, loop_end, stats, t0)
-        if best is not None and bound < best.makespan and not stats.get("master_infeasible"):
+        bound, best = _loop(compiled, variant, master, ev, mono, best, bound, loop_end, run)
+        if (
+            best is not None
+            and bound < best.makespan
+            and not stats.get("master_infeasible")
+            and run.ended is None
+        ):
             bound, best = _monolithic(
-                compiled, variant, best, bound, deadline - SAFETY_S, stats, t0
+                compiled, variant, best, bound, deadline - run.safety, run, root_work
             )
     stats["cuts"] = master.cuts
-    return _result(compiled, variant, best, bound, stats, t0)
+    return _result(compiled, variant, best, bound, run)
 
 
-def _flag(params: dict[str, Any], key: str) -> bool:
-    """A boolean parameter (default True); ``--param`` gives strings such as ``false``."""
-    value = params.get(key, True)
-    return value.lower() in ("true", "1") if isinstance(value, str) else bool(value)
+def _no_schedule(compiled: CompiledInstance, bound: int, stats: dict[str, Any]) -> bool:
+    """True (and why, in ``stats["infeasible"]``) when the instance provably has no schedule:
+    a task longer than its order's deadline, or a valid lower bound above the latest deadline
+    (every task ends by its order's deadline, so every makespan is at most the latest one).
+    The same proofs as the exact models' frame (:func:`formulation.common.frame`); without
+    them, an instance the bounds already refute went to the master (issue 32)."""
+    latest = int(compiled.deadline.max(initial=0))
+    late = [
+        j
+        for j in range(compiled.n_tasks)
+        if compiled.deadline[compiled.order_of[j]] < compiled.task_time[j]
+    ]
+    if late:
+        stats["infeasible"] = f"task {late[0]} takes longer than its order's deadline"
+    elif bound > latest:
+        stats["infeasible"] = f"lower bound {bound} ds exceeds the latest deadline {latest} ds"
+    return "infeasible" in stats
 
 
 def _rush_applies(compiled: CompiledInstance, variant: Variant, options: SolveOptions) -> bool:
@@ -854,7 +1105,7 @@ def _rush_applies(compiled: CompiledInstance, variant: Variant, options: SolveOp
     from formulation.rush import RUSH_MAX_ROBOTS, RUSH_MAX_TASKS
 
     return (
-        _flag(options.params, "rush")
+        LbbdParams.parse("lbbd", options.params).rush
         and variant.aware
         and variant.charging == "full"
         and compiled.n_tasks <= RUSH_MAX_TASKS
@@ -869,8 +1120,7 @@ def _rush_phase(
     best: Evaluated,
     bound: int,
     deadline: float,
-    stats: dict[str, Any],
-    t0: float,
+    run: _Run,
 ) -> tuple[int, Evaluated]:
     """Every partition below a target with its early-rush bound, then each one solved exactly
     in bound order (:mod:`formulation.rush`); the target rises in stages to the incumbent.
@@ -888,10 +1138,18 @@ def _rush_phase(
     step or as far as :func:`_next_target` predicts is affordable. The first stage tries the
     incumbent itself with :data:`RUSH_DIRECT_SHARE` of the time (enough at N = 4; skipped
     above :data:`RUSH_DIRECT_MAX_ROBOTS`).
+
+    Under a work rule a stage's search is limited by its node budget alone
+    (:data:`RUSH_WORK_NODES_PER_S` per virtual second, no clock but the wall cap) and charged
+    its nodes, and the tables are charged :data:`RUSH_TABLE_S` per robot and subset, so the
+    stages and the predictions of :func:`_next_target` are the same on any machine.
     """
     from formulation.rush import CompiledRush
 
+    meter, stats = run.meter, run.stats
+    subsets = compiled.n_robots * (1 << compiled.n_tasks)
     t1 = time.perf_counter()
+    meter.charge(RUSH_TABLE_S * subsets)
     en = CompiledRush(compiled, variant)
     bound = max(bound, en.partition_bound())
     info: dict[str, Any] = {"tables_s": round(time.perf_counter() - t1, 2), "stages": []}
@@ -901,27 +1159,42 @@ def _rush_phase(
     done: list[tuple[int, int, float]] = []  # completed stages: target, nodes, seconds
     jump = True  # until a jump fails: then one step at a time
     while bound < best.makespan:
-        left = deadline - SAFETY_S - time.perf_counter()
-        if left <= 0.05:
+        left = deadline - run.safety - meter.now()
+        if left <= 0.05 or run.out(deadline - run.safety):
             break
         target = (
             best.makespan
             if direct
             else _next_target(bound, step, best.makespan, done if jump else [], left)
         )
+        max_out = int(min(RUSH_MAX_CANDIDATES, RUSH_CANDIDATE_SHARE * left / RUSH_CANDIDATE_S))
+        max_out = max(1000, max_out)
         if direct:
             left *= RUSH_DIRECT_SHARE
-        t2 = time.perf_counter()
-        cands = en.search(
-            target,
-            max_nodes=int(RUSH_NODES_PER_S * left),
-            max_out=RUSH_MAX_CANDIDATES,
-            deadline=t2 + left,
-        )
-        took = time.perf_counter() - t2
+        t2, v2 = time.perf_counter(), meter.now()
+        if meter.virtual:  # a node budget, and the wall cap (if any) as the only clock
+            cands = en.search(
+                target,
+                max_nodes=int(RUSH_WORK_NODES_PER_S * left),
+                max_out=max_out,
+                deadline=t2 + meter.clock.time_left(),
+            )
+            meter.charge(
+                RUSH_SETUP_S * subsets
+                + en.stats.get("nodes", 0) / RUSH_WORK_NODES_PER_S
+                + RUSH_CANDIDATE_S * (0 if cands is None else len(cands))
+            )
+        else:
+            cands = en.search(
+                target,
+                max_nodes=int(RUSH_NODES_PER_S * left),
+                max_out=max_out,
+                deadline=t2 + left,
+            )
+        took = meter.now() - v2
         stage: dict[str, Any] = {
             "target": target,
-            "search_s": round(took, 2),
+            "search_s": round(time.perf_counter() - t2, 2),
             "nodes": en.stats.get("nodes", 0),
         }
         info["stages"].append(stage)
@@ -935,7 +1208,7 @@ def _rush_phase(
             break
         done.append((target, int(stage["nodes"]), took))
         stage["candidates"] = len(cands)
-        low, best, decided = _refute(compiled, variant, cands, best, deadline, stats, t0)
+        low, best, decided = _refute(compiled, variant, cands, best, deadline, run)
         stage["decided"] = decided
         bound = max(bound, min(low, target, best.makespan))
         stage["bound"] = bound
@@ -977,12 +1250,13 @@ def _refute(
     cands: list[Any],
     best: Evaluated,
     deadline: float,
-    stats: dict[str, Any],
-    t0: float,
+    run: _Run,
 ) -> tuple[int, Evaluated, int]:
-    """Solve the candidates in bound order; (least bound left open, incumbent, decided)."""
+    """Solve the candidates in bound order; (least bound left open, incumbent, decided).
+    Each chain value is charged :data:`CHAIN_S`, each subproblem its CP-SAT work."""
     from formulation.chains import ChainValue
 
+    meter, stats = run.meter, run.stats
     chain_value = ChainValue(compiled) if variant.aware and variant.charging == "full" else None
     open_low: list[int] = []  # bounds of candidates left undecided
     k = 0
@@ -991,14 +1265,15 @@ def _refute(
         if cand.value >= best.makespan:
             k = len(cands)
             break
-        left = deadline - SAFETY_S - time.perf_counter()
-        if left <= 0.05:
+        left = deadline - run.safety - meter.now()
+        if left <= 0.05 or run.out(deadline - run.safety):
             break
         # only a schedule below the incumbent matters: upper = incumbent - 1 (a refutation
         # is then an infeasibility proof, not an optimality proof at the incumbent); the
         # capacity-only chain value (:mod:`formulation.chains`) refutes most in under 1 ms
         lower = cand.value
         if chain_value is not None:
+            meter.charge(CHAIN_S)
             value = chain_value(cand.assign, best.makespan)
             if value >= best.makespan:
                 stats["chain_refuted"] = stats.get("chain_refuted", 0) + 1
@@ -1006,12 +1281,12 @@ def _refute(
                 continue
             lower = max(lower, value)
         status, _, sub_bound, sched = solve_fixed_assignment(
-            compiled, variant, cand.assign, lower, best.makespan - 1, min(left, 5.0)
+            compiled, variant, cand.assign, lower, best.makespan - 1, min(left, 5.0), meter=meter
         )
         stats["subproblems"] += 1
         if sched is not None and sched.makespan < best.makespan:
             best = sched
-            stats["incumbents"].append([round(time.perf_counter() - t0, 4), best.makespan])
+            run.record(best)
         if status == "unknown":
             open_low.append(max(lower, sub_bound))
         k += 1
@@ -1028,18 +1303,26 @@ def _loop(
     best: Evaluated | None,
     bound: int,
     deadline: float,
-    stats: dict[str, Any],
-    t0: float,
+    run: _Run,
 ) -> tuple[int, Evaluated | None]:
-    """Master, cuts, subproblems until the bound meets the incumbent or time runs out."""
+    """Master, cuts, subproblems until the bound meets the incumbent, time (or work) runs out,
+    or ``run.no_improvement`` rounds pass without a better schedule."""
+    meter, stats = run.meter, run.stats
+    end = deadline - run.safety
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    while time.perf_counter() < deadline - SAFETY_S:
+    stall = 0
+    while not run.out(end):
         upper = best.makespan if best is not None else None
         if upper is not None and bound >= upper:
             return upper, best
-        solver.parameters.max_time_in_seconds = max(0.05, deadline - SAFETY_S - time.perf_counter())
+        if run.no_improvement is not None and stall >= run.no_improvement:
+            run.ended = StopReason.NO_IMPROVEMENT
+            break
+        stall += 1
+        meter.cpsat(solver.parameters, end - meter.now())
         status = solver.solve(master.model)
+        _charge_cpsat(meter, solver)
         stats["iterations"] += 1
         if status == cp_model.INFEASIBLE:
             # no assignment below the incumbent: it is optimal (with none: no schedule exists)
@@ -1063,22 +1346,22 @@ def _loop(
             continue
         got = ev.evaluate(assign, limit=upper)
         if got is not None and (best is None or got.makespan < best.makespan):
-            best = got
-            stats["incumbents"].append([round(time.perf_counter() - t0, 4), got.makespan])
+            best, stall = got, 0
+            run.record(best)
             master.model.add(master.t_var <= got.makespan - 1)
             if bound >= got.makespan:
                 return got.makespan, best
         upper = best.makespan if best is not None else int(compiled.horizon()) + 1
-        left = deadline - SAFETY_S - time.perf_counter()
-        if left <= 0.05:
+        left = end - meter.now()
+        if left <= 0.05 or run.out(end):
             break
         status_s, value, sub_bound, sched = solve_fixed_assignment(
-            compiled, variant, assign, t_m, upper, left, hint=got
+            compiled, variant, assign, t_m, upper, left, hint=got, meter=meter
         )
         stats["subproblems"] += 1
         if sched is not None and (best is None or sched.makespan < best.makespan):
-            best = sched
-            stats["incumbents"].append([round(time.perf_counter() - t0, 4), sched.makespan])
+            best, stall = sched, 0
+            run.record(best)
             master.model.add(master.t_var <= sched.makespan - 1)
         if status_s == "optimal" and value is not None:
             master.nogood(assign, value)  # x* costs exactly value: excluded below incumbent
@@ -1122,13 +1405,23 @@ def _result(
     variant: Variant,
     best: Evaluated | None,
     bound: int,
-    stats: dict[str, Any],
-    t0: float,
+    run: _Run,
 ) -> Result:
-    runtime = time.perf_counter() - t0
+    """The SPEC section 6 result: status, stop reason, the schedule (verified) and the trace."""
+    meter, stats = run.meter, run.stats
+    runtime = meter.clock.elapsed()
     if best is None:
-        status = "infeasible" if stats.get("master_infeasible") else "time_limit"
-        return Result("lbbd", variant, status, bound=bound, runtime_s=runtime, stats=stats)
+        proof = bool(stats.get("master_infeasible") or stats.get("infeasible"))
+        return Result(
+            "lbbd",
+            variant,
+            Status.INFEASIBLE if proof else Status.NO_SOLUTION,
+            bound=bound,
+            runtime_s=runtime,
+            stats=stats,
+            trace=[],
+            stop_reason=StopReason.PROOF if proof else _stop_reason(run),
+        )
     schedule = best.schedule(compiled)
     report = verify(schedule, compiled, variant)
     if not report.ok:  # never expected: the DP and the subproblem follow the verifier's rules
@@ -1136,14 +1429,31 @@ def _result(
             "lbbd built a schedule that fails verify: " + "; ".join(report.errors[:3])
         )
     bound = min(bound, best.makespan)
-    status = "optimal" if bound >= best.makespan else "time_limit"
+    optimal = bound >= best.makespan
+    run.record(best)
+    trace = run.log.trace()
+    if not trace or trace[-1][1] != best.makespan:  # never expected: every incumbent is logged
+        trace.append((round(runtime, 4), float(best.makespan)))
     return Result(
         "lbbd",
         variant,
-        status,
+        Status.OPTIMAL if optimal else Status.FEASIBLE,
         objective=best.makespan,
         bound=bound,
         runtime_s=runtime,
         schedule=schedule,
         stats=stats,
+        trace=trace,
+        stop_reason=StopReason.PROOF if optimal else _stop_reason(run),
     )
+
+
+def _stop_reason(run: _Run) -> StopReason:
+    """What ended a solve without a proof: a part of the rule that bound early (no
+    improvement, first feasible, the wall cap), else its budget (work or wall time)."""
+    if run.ended is not None:
+        return run.ended
+    meter = run.meter
+    if meter.virtual:
+        return StopReason.TIME if meter.expired() else StopReason.WORK
+    return StopReason.TIME

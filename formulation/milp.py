@@ -49,6 +49,12 @@ paper-b --robots 10 --seed 0``, N = 10, M = 100, fixed/full/EA, ``easdst solve -
   start; HiGHS finds nothing better in the time), bound 10543 (the root bound with its EU
   relaxation; 9967 before).
 
+``options.params`` (:class:`MilpParams`) are the back end's options, set after the model's own
+(so the user's word wins): for ``milp:highs`` every HiGHS option, typed, ranged and documented
+as HiGHS itself writes them (:func:`highs_params`, read from ``Highs.writeOptions`` once per
+process rather than restated here); the Pyomo back ends get theirs as given.
+``stats["params"]`` records them.
+
 HiGHS threads are global to a process, so HiGHS always runs with ``threads=1``
 (``options.workers`` is ignored for it). ``mip_rel_gap=0`` and ``mip_abs_gap=0.5`` make
 "optimal" a proof for the integer makespan.
@@ -67,17 +73,22 @@ bound is the solver's dual bound rounded up, never below the root bound.
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from collections import Counter
 from collections.abc import Iterable
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import ConfigDict, Field, create_model
 
 from easdst.compiled import CompiledInstance
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
+from easdst.params import SolverParams
 from easdst.result import Result, Variant
+from easdst.stop import StopReason
 from formulation.common import (
     Budget,
     Frame,
@@ -94,6 +105,81 @@ from formulation.common import (
 DEFAULT_TIME_LIMIT = 60.0
 BACKENDS = ("highs", "gurobi", "cplex", "scip", "cbc")
 INF = math.inf
+
+
+# ------------------------------------------------------------------ parameters
+class MilpParams(SolverParams):
+    """The params of ``milp``: the back end's own options (the model has no switches).
+
+    ``milp:highs`` checks them with :func:`highs_params` (every HiGHS option, typed and ranged
+    as HiGHS declares it); the Pyomo back ends take their options as given.
+    """
+
+    model_config = ConfigDict(extra="allow")
+
+    passthrough: ClassVar[str] = (
+        "milp:highs: every HiGHS option passes through with its own type and range "
+        "(e.g. mip_heuristic_effort=0.1, presolve=off); milp:gurobi, cplex, scip and cbc "
+        "take their own options, as given."
+    )
+
+    @classmethod
+    def resolve(cls, solver: str) -> type[SolverParams]:
+        backend = solver.partition(":")[2].strip().lower() or "highs"
+        return highs_params() if cls is MilpParams and backend == "highs" else cls
+
+
+class _HighsBase(MilpParams):
+    model_config = ConfigDict(extra="forbid")
+
+
+#: One option of HiGHS's ``writeOptions`` file: comment lines, its declaration, its name.
+_HIGHS_OPTION = re.compile(
+    r"^((?:# (?!\[type).*\n)*)# \[type: (\w+), advanced: \w+, (?:range: ([\[{][^\]}]*[\]}]), )?"
+    r"default: (.*)\]\n(\w+) = ",
+    re.M,
+)
+
+
+def _highs_field(kind: str, span: str | None, default: str, doc: str) -> tuple[Any, Any]:
+    if kind == "bool":
+        return bool, Field(default == "true", description=doc)
+    bounds: dict[str, Any] = {}
+    if span:
+        low, high = (float(x) for x in span.strip("[]{}").split(","))
+        number = int if kind == "integer" else float
+        bounds = {k: number(v) for k, v in (("ge", low), ("le", high)) if math.isfinite(v)}
+    if kind == "integer":
+        return Annotated[int, Field(**bounds)], Field(int(default), description=doc)
+    if kind == "double":
+        return Annotated[float, Field(**bounds)], Field(float(default), description=doc)
+    return str, Field(default.strip('"'), description=doc)
+
+
+@functools.cache
+def highs_params() -> type[MilpParams]:
+    """The params of ``milp:highs``: every HiGHS option with the type, range, default and
+    description HiGHS writes for it (``Highs.writeOptions``), generated once per process."""
+    import tempfile
+    from pathlib import Path
+
+    import highspy
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp, "options.txt")
+        h.writeOptions(str(path))
+        text = path.read_text(encoding="utf-8")
+    fields = {
+        name: _highs_field(kind, span, default, " ".join(doc.replace("#", " ").split()))
+        for doc, kind, span, default, name in _HIGHS_OPTION.findall(text)
+    }
+    model = create_model(  # type: ignore[call-overload]
+        "HighsParams", __base__=_HighsBase, __module__=__name__, **fields
+    )
+    model.passthrough_fields = frozenset(fields)
+    return model  # type: ignore[no-any-return]
 
 
 # ------------------------------------------------------------------ linear rows
@@ -667,14 +753,19 @@ def _run_highs(milp: MilpModel, options: SolveOptions, budget: Budget) -> Outcom
 
     h = highs_model(milp.lp)
     budget.check("passing the model to HiGHS")
+    limits: dict[str, Any] = {}
+    if budget.for_solver() is not None:
+        limits["time_limit"] = budget.for_solver()
+    if budget.work is not None:  # SPEC 13: deterministic work = branch-and-bound nodes
+        limits["mip_max_nodes"] = max(1, int(budget.work))
     for key, value in {
-        "time_limit": budget.for_solver(),
+        **limits,
         "mip_rel_gap": 0.0,
         "mip_abs_gap": 0.5,  # integer makespan: a gap below 1 is a proof
         "threads": 1,  # HiGHS threads are process-global: always 1 (module docstring)
         "random_seed": int(options.seed),
         "output_flag": bool(options.log),
-        **options.params,
+        **MilpParams.parse("milp:highs", options.params).given(),  # last: the user's word
     }.items():
         if h.setOptionValue(key, value) != highspy.HighsStatus.kOk:
             raise SolverError(f"HiGHS rejects option {key}={value!r}", field="params")
@@ -693,7 +784,9 @@ def _run_highs(milp: MilpModel, options: SolveOptions, budget: Budget) -> Outcom
     if info.primal_solution_status == 2:  # kSolutionStatusFeasible
         plan = milp.route_plan(np.array(h.getSolution().col_value))
     proven = status == highspy.HighsModelStatus.kOptimal
-    return Outcome(plan, _ceil(info.mip_dual_bound), proven, termination=name)
+    budget.clock.spend(int(info.mip_node_count))
+    stopped = StopReason.TIME if status == highspy.HighsModelStatus.kTimeLimit else StopReason.WORK
+    return Outcome(plan, _ceil(info.mip_dual_bound), proven, termination=name, stopped_by=stopped)
 
 
 def to_pyomo(lp: Rows) -> Any:
@@ -735,6 +828,13 @@ def _run_legacy(milp: MilpModel, backend: str, options: SolveOptions, budget: Bu
         )
     m = to_pyomo(milp.lp)
     budget.check("passing the model to Pyomo")
+    if budget.limit is None:
+        raise SolverError(
+            f"milp:{backend} takes a wall time limit only (a deterministic work budget is "
+            "implemented for milp:highs)",
+            field="--work",
+            fix="use --time-limit, or milp:highs",
+        )
     limit = budget.for_solver()
     names = {
         "gurobi": {"TimeLimit": limit, "MIPGap": 0.0, "Threads": options.workers},
@@ -761,7 +861,10 @@ def _run(
     milp = MilpModel(compiled, options.variant, fr.horizon, fr.bound, budget)
     if fr.plan is not None:
         milp.warm_start(fr.plan)
-    stats = {"rows": milp.lp.n_rows, "columns": milp.lp.n_cols}
+    stats: dict[str, Any] = {"rows": milp.lp.n_rows, "columns": milp.lp.n_cols}
+    given = MilpParams.parse(f"milp:{backend}", options.params).given()
+    if given:
+        stats["params"] = given  # the back end's options as passed (converted for HiGHS)
     if backend == "highs":
         return _run_highs(milp, options, budget), stats
     return _run_legacy(milp, backend, options, budget), stats
@@ -769,7 +872,7 @@ def _run(
 
 def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """Solve ``compiled`` exactly for ``options.variant`` with the MILP (module docstring)."""
-    budget = Budget(float(options.time_limit or DEFAULT_TIME_LIMIT))
+    budget = Budget.of(options, DEFAULT_TIME_LIMIT)
     backend = options.backend or "highs"
     if backend not in BACKENDS:
         raise SolverError(
@@ -786,5 +889,6 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     try:
         outcome, stats = _run(compiled, options, backend, fr, budget)
     except OutOfTime as stop:
-        outcome, stats = Outcome(termination=f"time limit while {stop.stage}"), {}
+        outcome = Outcome(termination=f"time limit while {stop.stage}", stopped_by=StopReason.TIME)
+        stats = {}
     return exact_result(compiled, name, variant, fr, outcome, budget, stats)

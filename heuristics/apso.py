@@ -41,24 +41,34 @@ from typing import Any
 
 import numpy as np
 from numba import njit
+from pydantic import Field
 
 from easdst.compiled import CompiledInstance
 from easdst.result import Result
 from heuristics import base
 from heuristics.encoding import fold
-from heuristics.pso import ParticleSwarm
+from heuristics.pso import Form, ParticleSwarm
 
 EXPLORATION, EXPLOITATION, CONVERGENCE, JUMPING_OUT = 1, 2, 3, 4
 STATE_NAMES = {1: "exploration", 2: "exploitation", 3: "convergence", 4: "jumping-out"}
 
-APSO_DEFAULTS: dict[str, Any] = {
-    "form": "standard",
-    "c1": 2.0,
-    "c2": 2.0,
-    "v_max": 0.2,
-    "sigma_max": 1.0,
-    "sigma_min": 0.1,
-}
+
+class ApsoParams(base.HeuristicParams):
+    """APSO's settings (module docstring), besides the common ones (W adapts: no ``w``)."""
+
+    form: Form = "standard"
+    """Velocity update, as in PSO: ``standard`` or ``printed`` (Eq 20)."""
+    c1: float = Field(2.0, ge=0)
+    """Start value of the acceleration toward the personal best (adapted each iteration)."""
+    c2: float = Field(2.0, ge=0)
+    """Start value of the acceleration toward the global best (adapted each iteration)."""
+    v_max: float = Field(0.2, gt=0)
+    """Velocity clamp as a share of the range: ``|V| <= v_max * N``."""
+    sigma_max: float = Field(1.0, ge=0)
+    """Elitist learning: the perturbation's sigma at the first iteration."""
+    sigma_min: float = Field(0.1, ge=0)
+    """Elitist learning: the perturbation's sigma at the end of the iteration budget."""
+
 
 C_MIN, C_MAX, C_SUM_MAX = 1.5, 2.5, 4.0
 _EPS = 1e-12
@@ -209,4 +219,4 @@ class AdaptiveSwarm(ParticleSwarm):
 
 def solve(compiled: CompiledInstance, options: Any) -> Result:
     """Registry entry ``apso`` (see :func:`heuristics.base.run`)."""
-    return base.run(compiled, options, "apso", AdaptiveSwarm, APSO_DEFAULTS)
+    return base.run(compiled, options, "apso", AdaptiveSwarm, ApsoParams)

@@ -42,140 +42,60 @@ Decisions (SPEC sections 5 and 8):
 * **Fair protocol**: every key above can be set from the command line
   (``easdst solve --param stall=0 --param seed_greedy=true ...``); the paper protocol stays the
   default. ``wait_repair`` (SPEC section 5) is off by default, as in paper mode.
+* **Parameters** (issue 32): :class:`HeuristicParams` and one subclass per heuristic, beside
+  it (``ApsoParams``, ``PsoParams``, ``GaParams``), are pydantic models
+  (:class:`easdst.params.SolverParams`): ranges and types are checked once, strings from
+  ``--param`` converted, and a heuristic reads typed attributes (its own through ``extra``).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import Annotated, Any, Protocol
 
 import numpy as np
+from pydantic import Field
 
 from easdst.compiled import CompiledInstance
-from easdst.errors import SolverError
-from easdst.result import History, Result, Variant
+from easdst.params import SolverParams
+from easdst.result import History, IncumbentLog, Result, Variant
+from easdst.stop import Clock, StopReason
 
-COMMON_DEFAULTS: dict[str, Any] = {
-    "population": 100,
-    "iterations": 100,
-    "stall": 15,
-    "safety_factor": 1.0,
-    "seed_greedy": False,
-    "wait_repair": False,
-    "order_major": True,
-}
+#: The decoder's safety factor (SPEC section 5): positive and finite.
+SafetyFactor = Annotated[float, Field(gt=0)]
 
 
-@dataclass(frozen=True)
-class HeuristicParams:
+class HeuristicParams(SolverParams):
     """Settings every population heuristic reads (``options.params``; SPEC section 8).
 
-    Parameters
-    ----------
-    population
-        S, the number of particles or individuals (paper: 100 and 1000).
-    iterations
-        Iteration budget: population evaluations, the first being the initial population.
-    stall
-        Stop when the best value of the last ``stall`` iterations is identical (paper: 15);
-        0 disables the rule.
-    safety_factor
-        Multiplies ``reserve[o]`` in the decoder's charge test (source code: 1.15).
-    seed_greedy
-        Put the greedy assignment into the initial population.
-    wait_repair
-        Decode with the wait repair (SPEC section 5; off in paper mode).
-    order_major
-        ``sequence=free`` only: repair the random keys so that the decoder takes the tasks
-        order by order (:func:`order_major`); the keys then order the tasks within an order.
-    extra
-        The heuristic's own settings (e.g. PSO's ``form``), defaults filled in.
+    A heuristic's own settings are the fields its subclass adds (:class:`heuristics.apso.
+    ApsoParams`, ...); :attr:`extra` holds them by name.
     """
 
-    population: int = 100
-    iterations: int = 100
-    stall: int = 15
-    safety_factor: float = 1.0
+    population: int = Field(100, ge=2)
+    """S, the number of particles or individuals (paper: 100 and 1000)."""
+    iterations: int = Field(100, ge=1)
+    """Iteration budget: population evaluations, the first being the initial population."""
+    stall: int = Field(15, ge=0)
+    """Stop when the best value of the last ``stall`` iterations is identical (paper: 15); 0
+    disables the rule."""
+    safety_factor: SafetyFactor = 1.0
+    """Multiplies ``reserve[o]`` in the decoder's charge test (source code: 1.15)."""
     seed_greedy: bool = False
+    """Put the greedy assignment into the initial population (default on under
+    ``sequence=free``)."""
     wait_repair: bool = False
+    """Decode with the wait repair (SPEC section 5; off in paper mode)."""
     order_major: bool = True
-    extra: dict[str, Any] = field(default_factory=dict)
+    """``sequence=free`` only: repair the random keys so that the decoder takes the tasks
+    order by order (:func:`order_major`)."""
 
-    def __post_init__(self) -> None:
-        if self.population < 2:
-            raise SolverError(
-                f"population must be at least 2, got {self.population}",
-                field="params.population",
-                fix="use --population 2 or more",
-            )
-        if self.iterations < 1:
-            raise SolverError(
-                f"iterations must be at least 1, got {self.iterations}",
-                field="params.iterations",
-                fix="use --iterations 1 or more",
-            )
-        if self.stall < 0:
-            raise SolverError("stall must be >= 0", field="params.stall", fix="use 0 to disable")
-        if not self.safety_factor > 0:
-            raise SolverError(
-                "safety_factor must be positive", field="params.safety_factor", fix="e.g. 1.0"
-            )
-
-
-def parse_params(params: dict[str, Any], extra_defaults: dict[str, Any]) -> HeuristicParams:
-    """Validate ``options.params`` against the common keys and the heuristic's own keys.
-
-    Unknown keys are refused (a typo would otherwise be silently ignored); a value of None
-    means "the default".
-    """
-    known = {**COMMON_DEFAULTS, **extra_defaults}
-    unknown = sorted(set(params) - set(known))
-    if unknown:
-        raise SolverError(
-            f"unknown parameter(s) {', '.join(unknown)}",
-            field=f"params.{unknown[0]}",
-            fix="use one of " + ", ".join(sorted(known)),
-        )
-    merged = {**known, **{k: v for k, v in params.items() if v is not None}}
-    for key, default in known.items():
-        merged[key] = coerce_param(key, merged[key], default)
-    return HeuristicParams(
-        population=merged["population"],
-        iterations=merged["iterations"],
-        stall=merged["stall"],
-        safety_factor=merged["safety_factor"],
-        seed_greedy=merged["seed_greedy"],
-        wait_repair=merged["wait_repair"],
-        order_major=merged["order_major"],
-        extra={k: merged[k] for k in extra_defaults},
-    )
-
-
-def coerce_param(key: str, value: Any, default: Any) -> Any:
-    """``value`` as the type of ``default`` (strings from ``--param`` included); None: default."""
-    if value is None:
-        return default
-    try:
-        if isinstance(default, bool):
-            if isinstance(value, str):
-                if value.lower() not in ("true", "false", "1", "0", "yes", "no"):
-                    raise ValueError(value)
-                return value.lower() in ("true", "1", "yes")
-            return bool(value)
-        if isinstance(default, int):
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError(value)
-            return int(value)
-        if isinstance(default, float):
-            return float(value)
-    except (TypeError, ValueError):
-        raise SolverError(
-            f"parameter {key} must be a {type(default).__name__}, got {value!r}",
-            field=f"params.{key}",
-            fix=f"e.g. {default!r}",
-        ) from None
-    return value
+    @property
+    def extra(self) -> dict[str, Any]:
+        """The heuristic's own settings (the fields its subclass adds), by name."""
+        common = HeuristicParams.model_fields
+        return {k: getattr(self, k) for k in type(self).model_fields if k not in common}
 
 
 def order_major(priority: np.ndarray, order_of: np.ndarray) -> np.ndarray:
@@ -245,6 +165,7 @@ class Context:
         self.evaluations = 0
         self.t0 = time.perf_counter()
         self.history_time: list[float] = []
+        self.log = IncumbentLog(self.t0)  # the incumbent trace: feasible improving bests
         self.best = Incumbent()
         self.history_best: list[float] = []
         self.history_mean: list[float] = []
@@ -290,6 +211,8 @@ class Context:
         self.history_best.append(float(self.best.penalty))
         self.history_mean.append(float(np.mean(population_penalty)))
         self.history_time.append(round(time.perf_counter() - self.t0, 4))
+        if self.best.feasible:
+            self.log.record(self.best.makespan, self.history_time[-1])
 
     def progress(self) -> float:
         """Fraction of the iteration budget used, in [0, 1] (for schedules like APSO's sigma)."""
@@ -308,16 +231,46 @@ class Search(Protocol):
     def step(self, ctx: Context) -> np.ndarray: ...
 
 
-def stop_reason(ctx: Context, elapsed: float, time_limit: float | None) -> str | None:
-    """Why to stop after the iteration just recorded, or None to go on (SPEC section 8)."""
-    p = ctx.params
+#: The heuristic's own word for why it stopped (``stats["stop_reason"]``) and the part of the
+#: stop rule it is (``Result.stop_reason``, SPEC section 13).
+STOP_REASONS: dict[str, StopReason] = {
+    "iterations": StopReason.WORK,
+    "evaluations": StopReason.WORK,
+    "stall": StopReason.NO_IMPROVEMENT,
+    "no_improvement": StopReason.NO_IMPROVEMENT,
+    "first_feasible": StopReason.FIRST_FEASIBLE,
+    "time_limit": StopReason.TIME,
+    "no tasks": StopReason.COMPLETE,
+}
+
+
+def stop_reason(ctx: Context, clock: Clock) -> str | None:
+    """Why to stop after the iteration just recorded, or None to go on (SPEC sections 8, 13).
+
+    The paper's own rule (``iterations``, ``stall``) first, then the solve's stop rule:
+    its work part counts decodes (``ctx.evaluations``), ``no_improvement`` iterations without
+    a better best, ``first_feasible`` a feasible best, and wall time last.
+    """
+    p, stop = ctx.params, clock.stop
+    clock.work_done = float(ctx.evaluations)
     if ctx.iteration >= p.iterations:
         return "iterations"
     if p.stall and len(ctx.history_best) >= p.stall:
         last = ctx.history_best[-p.stall :]
         if all(v == last[0] for v in last):
             return "stall"
-    if time_limit is not None and elapsed >= time_limit:
+    if stop.work is not None and ctx.evaluations >= stop.work:
+        return "evaluations"
+    n = stop.no_improvement
+    if (
+        n is not None
+        and len(ctx.history_best) > n
+        and ctx.history_best[-1] >= ctx.history_best[-1 - n]
+    ):
+        return "no_improvement"
+    if stop.first_feasible and ctx.best.feasible:
+        return "first_feasible"
+    if stop.time_limit is not None and clock.elapsed() >= stop.time_limit:
         return "time_limit"
     return None
 
@@ -327,7 +280,7 @@ def run(
     options: Any,
     solver: str,
     make_search: Any,
-    extra_defaults: dict[str, Any],
+    params_model: type[HeuristicParams],
 ) -> Result:
     """Run one heuristic end to end and return its verified-ready :class:`Result`.
 
@@ -341,15 +294,16 @@ def run(
         Registry name written into the result (``apso``, ``pso``, ``ga``).
     make_search
         ``make_search(ctx) -> Search``, called once the context exists.
-    extra_defaults
-        The heuristic's own parameters and their defaults.
+    params_model
+        The heuristic's params model (:class:`HeuristicParams` and its own fields).
     """
-    t0 = time.perf_counter()
+    clock = options.clock()
+    t0 = clock.t0
     variant: Variant = options.variant
     given = dict(options.params or {})
     if variant.sequence == "free" and given.get("seed_greedy") is None:
         given["seed_greedy"] = True  # free sequences: seeded by default (module docstring)
-    params = parse_params(given, extra_defaults)
+    params = params_model.parse(solver, given)
     rng = np.random.default_rng(np.random.SeedSequence(options.seed))
     ctx = Context(
         compiled,
@@ -359,6 +313,7 @@ def run(
         free=variant.sequence == "free",
         partial=variant.charging == "partial",
     )
+    ctx.t0 = ctx.log.t0 = t0  # one clock: the solve's
     ctx.seeds = _warm_seeds(compiled, options, params, ctx)
     search = make_search(ctx)
     reason: str | None = None
@@ -367,10 +322,11 @@ def run(
     else:
         pen = search.start(ctx)
         ctx.record(pen)
-        while (reason := stop_reason(ctx, time.perf_counter() - t0, options.time_limit)) is None:
+        while (reason := stop_reason(ctx, clock)) is None:
             pen = search.step(ctx)
             ctx.record(pen)
     result = build_result(compiled, options, solver, ctx, reason or "iterations", t0)
+    result.stop_reason = STOP_REASONS.get(reason or "iterations", StopReason.COMPLETE)
     extra_stats = getattr(search, "extra_stats", None)
     if extra_stats is not None:
         result.stats.update(extra_stats())
@@ -417,8 +373,7 @@ def build_result(
     history = History(
         best=list(ctx.history_best), mean=list(ctx.history_mean), time_s=list(ctx.history_time)
     )
-    # the incumbent trace of a population search: the best so far at each iteration's time
-    trace = list(zip(history.time_s, history.best, strict=False))
+    trace = ctx.log.trace()  # feasible improving bests, seconds from the solve's start
     stats: dict[str, Any] = {
         "stop_reason": reason,
         "population": ctx.params.population,

@@ -22,20 +22,30 @@ EA and EU both work (EU: the energy-blind decoder; stats carry the executed make
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder import plan_execution, to_result
 from easdst.decoder.batch import evaluate
+from easdst.decoder.common import penalty_base
 from easdst.decoder.plain import decode
 from easdst.errors import SolverError
 from easdst.options import SolveOptions
 from easdst.result import Result
-from heuristics.base import coerce_param
+from easdst.stop import StopReason
+from heuristics.greedy import GreedyParams
 
 MAX_PARTICLES = 20_000_000
 CHUNK = 65_536
+
+
+class BruteParams(GreedyParams):
+    """The decoder rule the enumeration applies: greedy's safety factor and the wait repair."""
+
+    wait_repair: bool = False
+    """Decode with the wait repair (SPEC section 5; off in paper mode)."""
 
 
 def particles(n_robots: int, n_tasks: int, first: int, count: int) -> np.ndarray:
@@ -50,7 +60,8 @@ def particles(n_robots: int, n_tasks: int, first: int, count: int) -> np.ndarray
 
 def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """Enumerate the decoder space (see the module docstring)."""
-    t0 = time.perf_counter()
+    clock = options.clock()
+    t0 = clock.t0
     variant = options.variant
     n, m = compiled.n_robots, compiled.n_tasks
     if variant.sequence != "fixed":
@@ -67,22 +78,23 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
             fix="use fewer robots or tasks, or a heuristic / exact solver",
         )
     aware = variant.aware
-    safety = float(options.params.get("safety_factor", 1.0))
-    rules = {
-        "wait_repair": coerce_param("wait_repair", options.params.get("wait_repair"), False),
-        "partial": variant.charging == "partial",
-    }
+    p = BruteParams.parse("brute", options.params)
+    safety = p.safety_factor
+    rules: dict[str, Any] = {"wait_repair": p.wait_repair, "partial": variant.charging == "partial"}
     best_penalty, best_assign = np.inf, np.zeros(m, dtype=np.int64)
-    done, finished = 0, True
+    done, finished, reason = 0, True, StopReason.COMPLETE
+    work = clock.stop.work
     while done < total:
-        if (
-            done
-            and options.time_limit is not None
-            and time.perf_counter() - t0 > options.time_limit
-        ):
-            finished = False
+        clock.work_done = float(done)
+        stopped = clock.reason() if done else None
+        if stopped is None and clock.stop.first_feasible and best_penalty < penalty_base(compiled):
+            stopped = StopReason.FIRST_FEASIBLE
+        if stopped is not None:
+            finished, reason = False, stopped
             break
         count = min(CHUNK, total - done)
+        if work is not None:
+            count = max(1, min(count, int(work) - done))
         chunk = particles(n, m, done, count)
         ev = evaluate(compiled, chunk, energy_aware=aware, safety_factor=safety, **rules)
         k = int(np.argmin(ev.penalty))
@@ -109,13 +121,12 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         runtime_s=time.perf_counter() - t0,
         seed=options.seed,
         stats=stats,
-        status="feasible" if finished else "time_limit",
         execution=execution,
         evaluations=done,
     )
+    result.stop_reason = reason
     if not finished and not decoded.feasible:
-        result.status = "time_limit"  # stopped before the end: nothing found, nothing proven
-        result.message = f"time limit after {done} of {total} particles; none feasible yet"
+        result.message = f"stopped ({reason}) after {done} of {total} particles; none feasible yet"
     elif finished and not decoded.feasible:
         result.message = f"no particle of the decoder space is feasible ({decoded.reason})"
     return result

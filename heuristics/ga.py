@@ -32,25 +32,41 @@ the result).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal, Self
 
 import numpy as np
+from pydantic import Field, model_validator
 
 from easdst.compiled import CompiledInstance
-from easdst.errors import SolverError
+from easdst.params import ParamError
 from easdst.result import Result
 from heuristics import base
 from heuristics.encoding import random_genomes
 
-GA_DEFAULTS: dict[str, Any] = {
-    "mutation": 0.1,
-    "crossover": "one-point",
-    "crossover_rate": 0.9,
-    "tournament": 2,
-    "elite": 1,
-    "paper_ga": False,
-    "distinct": True,
-}
+
+class GaParams(base.HeuristicParams):
+    """The GA's settings (module docstring), besides the common ones."""
+
+    mutation: float = Field(0.1, ge=0, le=1)
+    """Probability that a gene (and, independently, a key) is redrawn (paper: 0.1)."""
+    crossover: Literal["one-point", "uniform"] = "one-point"
+    """Crossover of a pair: one cut (``one-point``) or each gene from either parent."""
+    crossover_rate: float = Field(0.9, ge=0, le=1)
+    """Probability that a pair is crossed (else the parents are copied)."""
+    tournament: int = Field(2, ge=1)
+    """Tournament size of the selection."""
+    elite: int = Field(1, ge=0)
+    """Best individuals copied unchanged into the next generation (``< population``)."""
+    paper_ga: bool = False
+    """The study's code instead: uniform parents, one-point crossover always, no elitism."""
+    distinct: bool = True
+    """A child that repeats an elite or an earlier child gets one gene moved."""
+
+    @model_validator(mode="after")
+    def _elite_below_population(self) -> Self:
+        if not self.paper_ga and self.elite >= self.population:
+            raise ParamError("elite", f"must be below population ({self.population})")
+        return self
 
 
 class Genetic:
@@ -65,30 +81,9 @@ class Genetic:
         self.tournament = int(extra["tournament"])
         self.elite = 0 if self.paper else int(extra["elite"])
         self.distinct = bool(extra["distinct"]) and not self.paper
-        self._validate(ctx.params.population)
         self.assign = np.empty((0, 0), dtype=np.int64)
         self.keys: np.ndarray | None = None
         self.value = np.empty(0)
-
-    def _validate(self, population: int) -> None:
-        if not 0.0 <= self.mutation <= 1.0:
-            raise SolverError("mutation must lie in [0, 1]", field="params.mutation", fix="0.1")
-        if not 0.0 <= self.crossover_rate <= 1.0:
-            raise SolverError(
-                "crossover_rate must lie in [0, 1]", field="params.crossover_rate", fix="0.9"
-            )
-        if self.crossover not in ("uniform", "one-point"):
-            raise SolverError(
-                f"unknown crossover {self.crossover!r}",
-                field="params.crossover",
-                fix="use uniform or one-point",
-            )
-        if self.tournament < 1:
-            raise SolverError("tournament must be >= 1", field="params.tournament", fix="2")
-        if not 0 <= self.elite < population:
-            raise SolverError(
-                "elite must lie in [0, population)", field="params.elite", fix="use 1"
-            )
 
     def start(self, ctx: base.Context) -> np.ndarray:
         s = ctx.params.population
@@ -180,4 +175,4 @@ def _head(keys: np.ndarray | None, n: int) -> np.ndarray | None:
 
 def solve(compiled: CompiledInstance, options: Any) -> Result:
     """Registry entry ``ga`` (see :func:`heuristics.base.run`)."""
-    return base.run(compiled, options, "ga", Genetic, GA_DEFAULTS)
+    return base.run(compiled, options, "ga", Genetic, GaParams)

@@ -78,102 +78,85 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, Self
 
 import numpy as np
 from numba import njit
+from pydantic import Field, model_validator
 
 from easdst.compiled import CompiledInstance
 from easdst.decoder import plain, plan_execution, to_result
 from easdst.decoder.batch import Workspace, decode_one, instance_arrays
 from easdst.decoder.charging_dp import RobotDP, RobotPlan, robot_events
+from easdst.decoder.common import penalty_base
 from easdst.decoder.greedy import greedy_assignment
 from easdst.decoder.results import NO_SOLUTION
-from easdst.errors import ScheduleBug, SolverError
+from easdst.errors import ScheduleBug
 from easdst.options import SolveOptions
-from easdst.result import Execution, History, Result, RobotSchedule, Schedule, Variant
-from heuristics.base import coerce_param, spawn_seeds
+from easdst.params import ParamError, SolverParams
+from easdst.result import (
+    Execution,
+    History,
+    IncumbentLog,
+    Result,
+    RobotSchedule,
+    Schedule,
+    Variant,
+)
+from easdst.stop import Clock
+from heuristics.base import STOP_REASONS, SafetyFactor, spawn_seeds
 
-IG_DEFAULTS: dict[str, Any] = {
-    "iterations": 0,  # 0: no iteration limit (1,000 when no other budget is given)
-    "evaluations": 0,  # 0: no limit on decoder calls
-    "ruin_min": 2,
-    "ruin_max": 6,
-    "acceptance": "constant",
-    "temperature": 0.5,
-    "late_length": 50,
-    "ls_rounds": 50,
-    "wait_repair": True,
-    "charge_rule": "dp",
-    "safety_factor": 1.0,
-}
 ACCEPTANCE = {"constant": 0, "better": 1, "late": 2}
 DEFAULT_ITERATIONS = 1000
 
 
-@dataclass(frozen=True)
-class IgParams:
-    """Validated settings of one ``ig`` run (module docstring; ``options.params``)."""
+class IgParams(SolverParams):
+    """Settings of one ``ig`` run (module docstring; ``options.params``)."""
 
-    iterations: int
-    evaluations: int
-    ruin_min: int
-    ruin_max: int
-    acceptance: str
-    temperature: float
-    late_length: int
-    ls_rounds: int
-    wait_repair: bool
-    charge_rule: str
-    safety_factor: float
+    iterations: int = Field(0, ge=0)
+    """Iteration budget; 0: no limit (1,000 when no other budget is given)."""
+    evaluations: int = Field(0, ge=0)
+    """Budget of decoder calls (a resumed decode and a DP scoring count one each); 0: none."""
+    ruin_min: int = Field(2, ge=1)
+    """Fewest tasks removed by one ruin."""
+    ruin_max: int = Field(6, ge=1)
+    """Most tasks removed by one ruin (``>= ruin_min``)."""
+    acceptance: Literal["constant", "better", "late"] = "constant"
+    """Acceptance rule: constant temperature, only if not worse, or late acceptance."""
+    temperature: float = Field(0.5, ge=0)
+    """``constant``: T = temperature * mean task time / 10."""
+    late_length: int = Field(50, ge=1)
+    """``late``: the length of the late-acceptance list (iterations)."""
+    ls_rounds: int = Field(50, ge=0)
+    """Most local-search improvements per iteration."""
+    wait_repair: bool = True
+    """An order's last task waits for the previous order instead of a rejection."""
+    charge_rule: Literal["dp", "decoder", "paper"] = "dp"
+    """Charging: the exact per-robot DP, the decoder's rule, or the paper's reserve rule."""
+    safety_factor: SafetyFactor = 1.0
+    """Multiplies ``reserve[o]`` in the decoder's charge test (source code: 1.15)."""
 
-
-def parse_params(params: dict[str, Any]) -> IgParams:
-    """``options.params`` checked against :data:`IG_DEFAULTS` (unknown keys are refused)."""
-    unknown = sorted(set(params) - set(IG_DEFAULTS))
-    if unknown:
-        raise SolverError(
-            f"unknown ig parameter(s) {', '.join(unknown)}",
-            field=f"params.{unknown[0]}",
-            fix="use one of " + ", ".join(sorted(IG_DEFAULTS)),
-        )
-    merged = {k: coerce_param(k, params.get(k), d) for k, d in IG_DEFAULTS.items()}
-    p = IgParams(**merged)
-    if p.acceptance not in ACCEPTANCE:
-        raise SolverError(
-            f"unknown acceptance {p.acceptance!r}",
-            field="params.acceptance",
-            fix="use " + ", ".join(ACCEPTANCE),
-        )
-    if p.charge_rule not in ("decoder", "paper", "dp"):
-        raise SolverError(
-            f"unknown charge_rule {p.charge_rule!r}",
-            field="params.charge_rule",
-            fix="use dp, decoder or paper",
-        )
-    if not 1 <= p.ruin_min <= p.ruin_max:
-        raise SolverError(
-            "need 1 <= ruin_min <= ruin_max", field="params.ruin_min", fix="e.g. 2 and 6"
-        )
-    if p.iterations < 0 or p.evaluations < 0 or p.ls_rounds < 0 or p.late_length < 1:
-        raise SolverError(
-            "iterations, evaluations, ls_rounds must be >= 0 and late_length >= 1",
-            field="params",
-            fix="e.g. iterations=0 (no limit), late_length=50",
-        )
-    return p
+    @model_validator(mode="after")
+    def _ruin_range(self) -> Self:
+        if self.ruin_min > self.ruin_max:
+            raise ParamError("ruin_min", f"must be <= ruin_max ({self.ruin_max})")
+        return self
 
 
 def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     """Registry entry ``ig`` (see the module docstring)."""
-    t0 = time.perf_counter()
-    p = parse_params(dict(options.params or {}))
+    clock = options.clock()
+    t0 = clock.t0
+    p = IgParams.parse("ig", options.params)
     variant = options.variant
     free = variant.sequence == "free"
     partial = variant.charging == "partial" and p.charge_rule != "paper" and variant.aware
     flags = (bool(variant.aware), float(p.safety_factor), bool(p.wait_repair), bool(partial))
-    iterations = p.iterations
-    if not iterations and not p.evaluations and options.time_limit is None:
+    iterations, stop = p.iterations, clock.stop
+    evaluations = p.evaluations  # SPEC 13: the rule's work part counts decodes too
+    if stop.work is not None:
+        evaluations = min(evaluations or int(stop.work), max(1, int(stop.work)))
+    if not iterations and not evaluations and stop.time_limit is None:
         iterations = DEFAULT_ITERATIONS
     scorer = None
     if p.charge_rule == "dp" and variant.aware:
@@ -183,19 +166,25 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     stats: dict[str, Any] = {
         "positions_decoded": 0,
         "history_evaluations": [],
-        **{k: getattr(p, k) for k in IG_DEFAULTS},
+        **{k: getattr(p, k) for k in IgParams.model_fields},
     }
     history = History()
     if compiled.n_tasks:
         state.begin(assign, order, _temperature(compiled, p), p, _seed(options.seed))
-        _run(state, p, iterations, options.time_limit, t0, stats, history)
+        budget = _Budget(iterations, evaluations, clock, penalty_base(compiled))
+        stats["stop_reason"] = _run(state, p, budget, stats, history)
         assign, order = state.best_assign.copy(), state.best_order.copy()
+    else:
+        stats["stop_reason"] = "no tasks"
     counts = (int(state.count[0]), int(state.count[1]))
     if scorer is not None:
         stats["dp_calls"] = scorer.calls
     if state.best_plans is not None:
-        return _dp_result(compiled, options, state.best_plans, assign, stats, history, counts, t0)
-    return _result(compiled, options, flags, assign, order, stats, history, counts, t0)
+        result = _dp_result(compiled, options, state.best_plans, assign, stats, history, counts, t0)
+    else:
+        result = _result(compiled, options, flags, assign, order, stats, history, counts, t0)
+    result.stop_reason = STOP_REASONS[stats["stop_reason"]]
+    return result
 
 
 def _seed(seed: int) -> int:
@@ -570,41 +559,73 @@ class DpScorer:
         return False
 
 
+@dataclass
+class _Budget:
+    """ig's share of the stop rule: its own ``iterations`` and ``evaluations`` (0: none), and
+    the solve's clock (wall time, no improvement, first feasible); ``feasible_below`` is the
+    penalty floor of infeasible solutions."""
+
+    iterations: int
+    evaluations: int
+    clock: Clock
+    feasible_below: float
+
+
 def _run(
-    state: Search,
-    p: IgParams,
-    iterations: int,
-    time_limit: float | None,
-    t0: float,
-    stats: dict[str, Any],
-    history: History,
-) -> None:
-    """Chunks of iterations until the budget ends; the history has one point per chunk
-    (best and current penalty, seconds; ``stats["history_evaluations"]``: decoder calls)."""
-    chunk = 1
+    state: Search, p: IgParams, budget: _Budget, stats: dict[str, Any], history: History
+) -> str:
+    """Chunks of iterations until the budget ends; returns why it ended. The history has one
+    point per chunk (best and current penalty, seconds; ``stats["history_evaluations"]``:
+    decoder calls). Chunks grow while they are fast; with a ``no_improvement`` rule they have
+    a fixed size (so where the rule binds does not depend on the machine)."""
+    clock, stop = budget.clock, budget.clock.stop
+    iterations, evaluations = budget.iterations, budget.evaluations
+    chunk, fixed = 1, stop.no_improvement is not None
+    if fixed:
+        chunk = max(1, min(16, int(stop.no_improvement or 1)))
+    last_gain, best_seen = 0, state.best_penalty
+    log = IncumbentLog(clock.t0)
+    if best_seen < budget.feasible_below:
+        log.record(best_seen)
     while True:
         done = int(state.count[0])
+        clock.work_done = float(state.count[1])
         if iterations and done >= iterations:
+            reason = "iterations"
             break
-        if p.evaluations and state.count[1] >= p.evaluations:
+        if evaluations and state.count[1] >= evaluations:
+            reason = "evaluations"
             break
-        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+        if stop.first_feasible and state.best_penalty < budget.feasible_below:
+            reason = "first_feasible"
             break
-        if time_limit is not None:
-            state.deadline = t0 + time_limit
+        if stop.no_improvement is not None and done - last_gain >= stop.no_improvement:
+            reason = "no_improvement"
+            break
+        if stop.time_limit is not None and clock.elapsed() >= stop.time_limit:
+            reason = "time_limit"
+            break
+        if stop.time_limit is not None:
+            state.deadline = clock.t0 + stop.time_limit
         todo = chunk if not iterations else min(chunk, iterations - done)
         c0 = time.perf_counter()
-        state.chunk(p, todo, p.evaluations)
+        state.chunk(p, todo, evaluations)
         took = time.perf_counter() - c0
-        if took < 0.02:
+        if not fixed and took < 0.02:
             chunk *= 2
-        elif took > 0.1 and chunk > 1:
+        elif not fixed and took > 0.1 and chunk > 1:
             chunk //= 2
+        if state.best_penalty < best_seen:
+            best_seen, last_gain = state.best_penalty, int(state.count[0])
+            if best_seen < budget.feasible_below:
+                log.record(best_seen)
         history.best.append(state.best_penalty)
         history.mean.append(float(state.score[0]))  # the current solution (a population of 1)
-        history.time_s.append(round(time.perf_counter() - t0, 4))
+        history.time_s.append(round(time.perf_counter() - clock.t0, 4))
         stats["history_evaluations"].append(int(state.count[1]))
     stats["positions_decoded"] = int(state.count[2])
+    stats["trace"] = log.trace()
+    return reason
 
 
 def _result(
@@ -644,7 +665,7 @@ def _result(
     if decoded.feasible:
         keys = priority if free else None
         execution = plan_execution(compiled, assign, keys, decoded.makespan, energy_aware=aware)
-    trace = _improvements(history)
+    trace = stats.pop("trace")
     result = to_result(
         compiled,
         decoded,
@@ -694,20 +715,11 @@ def _dp_result(
         stats=stats,
         instance=compiled.name,
         history=history,
-        trace=_improvements(history),
+        trace=stats.pop("trace"),
         execution=Execution(planned_makespan=int(makespan), executed_makespan=int(makespan)),
         iterations=counts[0],
         evaluations=counts[1],
     )
-
-
-def _improvements(history: History) -> list[tuple[float, float]]:
-    """The incumbent trace: ``(seconds, objective)`` at each improvement of the best."""
-    trace: list[tuple[float, float]] = []
-    for t, best in zip(history.time_s, history.best, strict=True):
-        if not trace or best < trace[-1][1]:
-            trace.append((t, best))
-    return trace
 
 
 # ---------------------------------------------------------------------------- compiled core

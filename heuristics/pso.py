@@ -30,17 +30,33 @@ only overrides :meth:`ParticleSwarm.adapt` (parameter control) and
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field
 
 from easdst.compiled import CompiledInstance
-from easdst.errors import SolverError
 from easdst.result import Result
 from heuristics import base
 from heuristics.encoding import fold, particles_of, random_particles, split_particles
 
-PSO_DEFAULTS: dict[str, Any] = {"form": "standard", "w": 0.9, "c1": 2.0, "c2": 2.0, "v_max": 0.2}
+#: The velocity update (module docstring).
+Form = Literal["standard", "printed"]
+
+
+class PsoParams(base.HeuristicParams):
+    """PSO's settings (module docstring), besides the common ones."""
+
+    form: Form = "standard"
+    """Velocity update: ``standard`` (personal and global best) or ``printed`` (Eq 20)."""
+    w: float = Field(0.9, ge=0)
+    """Inertia weight W (paper: 0.9)."""
+    c1: float = Field(2.0, ge=0)
+    """Acceleration toward the personal best (paper: 2)."""
+    c2: float = Field(2.0, ge=0)
+    """Acceleration toward the global best (paper: 2)."""
+    v_max: float = Field(0.2, gt=0)
+    """Velocity clamp as a share of the range: ``|V| <= v_max * N``."""
 
 
 class ParticleSwarm:
@@ -53,19 +69,11 @@ class ParticleSwarm:
     """
 
     def __init__(self, ctx: base.Context) -> None:
-        extra = ctx.params.extra
+        extra = ctx.params.extra  # checked by PsoParams / ApsoParams
         self.form = str(extra["form"])
-        if self.form not in ("standard", "printed"):
-            raise SolverError(
-                f"unknown PSO form {self.form!r}",
-                field="params.form",
-                fix="use standard or printed",
-            )
-        self.w = float(extra.get("w", 0.9))
+        self.w = float(extra.get("w", 0.9))  # APSO adapts W (no parameter)
         self.c1 = float(extra["c1"])
         self.c2 = float(extra["c2"])
-        if not float(extra["v_max"]) > 0:
-            raise SolverError("v_max must be positive", field="params.v_max", fix="e.g. 0.2")
         self.upper = float(ctx.n_robots)
         self.v_limit = float(extra["v_max"]) * self.upper
         self.x = np.empty((0, 0))
@@ -132,4 +140,4 @@ class ParticleSwarm:
 
 def solve(compiled: CompiledInstance, options: Any) -> Result:
     """Registry entry ``pso`` (see :func:`heuristics.base.run`)."""
-    return base.run(compiled, options, "pso", ParticleSwarm, PSO_DEFAULTS)
+    return base.run(compiled, options, "pso", ParticleSwarm, PsoParams)

@@ -40,8 +40,9 @@ Decisions:
 * **Everything is validated on load** (pydantic models :class:`BenchFile` and friends, through
   the study engine's :func:`easdst.bench.engine.validate_config`) and errors name the file, the
   field and the fix: solver names, back ends (``milp:gurobi`` must be installed) and every
-  parameter through the registry's :func:`easdst.solvers.check_solver` (a misspelled param is
-  refused, not ignored), generator knobs and sizes through
+  parameter through the registry's :func:`easdst.solvers.check_solver`, i.e. the solver's own
+  params model (a misspelled, mistyped, NaN or out-of-range param is refused, not ignored; the
+  params are kept as written, so run keys and the config hash do not change), generator knobs and sizes through
   :func:`easdst.generate.check_request`, empty grid lists, and a ``name`` with a path separator
   (it becomes the folder ``results/<name>/``).
 * **Run keys** are ``instance|algorithm|setting|variant|run``. A run's seed is derived from its
@@ -138,6 +139,7 @@ class AlgorithmSpec:
     variants: tuple[Variant, ...]
     runs: int
     time_limit: float | None
+    work: float | None = None
 
     @property
     def key(self) -> str:
@@ -162,6 +164,7 @@ class ChainStep:
     max_tasks: int | None = None
     name: str | None = None
     energy: str | None = None
+    work: float | None = None
 
     @property
     def key(self) -> str:
@@ -199,6 +202,8 @@ class ReferencePolicy:
     chain: tuple[ChainStep, ...] = ()
     bounds: bool = False
     bounds_time_limit: float | None = 10.0
+    work: float | None = None
+    bounds_work: float | None = None
 
     @property
     def enabled(self) -> bool:
@@ -210,7 +215,7 @@ class ReferencePolicy:
             return self.chain
         if self.solver.lower() == "none":
             return ()
-        return (ChainStep(self.solver, self.time_limit, dict(self.params)),)
+        return (ChainStep(self.solver, self.time_limit, dict(self.params), work=self.work),)
 
     @property
     def label(self) -> str:
@@ -226,11 +231,15 @@ class ReferencePolicy:
         if not self.chain:
             del data["chain"]
         for step in data.get("chain", []):
-            for key in ("max_tasks", "name", "energy"):
+            for key in ("max_tasks", "name", "energy", "work"):
                 if step[key] is None:
                     del step[key]
+        for key in ("work", "bounds_work"):
+            if data[key] is None:
+                del data[key]
         if not self.bounds:
             del data["bounds"], data["bounds_time_limit"]
+            data.pop("bounds_work", None)
         return data
 
 
@@ -303,9 +312,7 @@ class BenchConfig:
             "name": self.name,
             "seed": self.seed,
             "instances": [_portable(i) for i in self.instances],
-            "algorithms": [
-                {**asdict(a), "variants": [v.label() for v in a.variants]} for a in self.algorithms
-            ],
+            "algorithms": [_normalised_algorithm(a) for a in self.algorithms],
             "reference": self.reference.normalised(),
             "paper_reference": self.paper_reference,
         }
@@ -314,6 +321,14 @@ class BenchConfig:
         """A hash of the normalised config: what a result store is tied to."""
         text = json.dumps(self.normalised(), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _normalised_algorithm(alg: AlgorithmSpec) -> dict[str, Any]:
+    """An algorithm as hashed; ``work`` only when given (digests of older configs unchanged)."""
+    data = {**asdict(alg), "variants": [v.label() for v in alg.variants]}
+    if data["work"] is None:
+        del data["work"]
+    return data
 
 
 def _portable(spec: InstanceSpec) -> dict[str, Any]:
@@ -337,6 +352,8 @@ def _seconds(value: Any) -> Any:
 
 
 Seconds = Annotated[float | None, BeforeValidator(_seconds), Field(gt=0)]
+#: A deterministic work budget (SPEC 13; the solver's unit, :data:`easdst.stop.WORK_UNITS`).
+Work = Annotated[float | None, BeforeValidator(_seconds), Field(gt=0, le=1e12)]
 Count = Annotated[StrictInt, Field(ge=1)]
 Seed = Annotated[StrictInt, Field(ge=0)]
 OneOrMany = Any  # a value or a list of values (expanded by _listify)
@@ -409,6 +426,7 @@ class AlgorithmBlock(_Block):
     grid: dict[str, Any] = Field(default_factory=dict)
     runs: Count | None = None
     time_limit: Seconds = None
+    work: Work = None
 
 
 class ChainBlock(_Block):
@@ -420,6 +438,7 @@ class ChainBlock(_Block):
     max_tasks: Count | None = None
     name: str | None = None
     energy: Literal["aware", "unaware"] | None = None
+    work: Work = None
 
 
 class ReferenceBlock(_Block):
@@ -434,6 +453,8 @@ class ReferenceBlock(_Block):
     chain: list[ChainBlock] = Field(default_factory=list)
     bounds: bool = False
     bounds_time_limit: Seconds = 10.0
+    work: Work = None
+    bounds_work: Work = None
 
 
 class ReportBlock(_Block):
@@ -448,6 +469,7 @@ class BenchFile(_Block):
     seed: Seed = 0
     runs: Count = 1
     time_limit: Seconds = None
+    work: Work = None
     reference: ReferenceBlock = Field(default_factory=ReferenceBlock)
     instances: list[InstanceBlock] = Field(min_length=1)
     algorithms: list[AlgorithmBlock] = Field(min_length=1)
@@ -471,7 +493,7 @@ def parse_config(
     _plain_name(name, file)
     where = base or Path(".")
     instances = _instances(raw.instances, file, where)
-    algorithms = _algorithms(raw.algorithms, file, raw.runs, raw.time_limit)
+    algorithms = _algorithms(raw.algorithms, file, raw.runs, raw.time_limit, raw.work)
     return BenchConfig(
         name=name,
         description=raw.description,
@@ -643,7 +665,11 @@ def _solver_name(solver: str, file: str | None, where: str, fix: str | None = No
 
 
 def _algorithms(
-    blocks: list[AlgorithmBlock], file: str | None, runs: int, time_limit: float | None
+    blocks: list[AlgorithmBlock],
+    file: str | None,
+    runs: int,
+    time_limit: float | None,
+    work: float | None = None,
 ) -> tuple[AlgorithmSpec, ...]:
     from easdst.solvers import split_name
 
@@ -657,6 +683,7 @@ def _algorithms(
         )
         alg_runs = block.runs if block.runs is not None else runs
         limit = block.time_limit if "time_limit" in block.model_fields_set else time_limit
+        budget = block.work if "work" in block.model_fields_set else work
         keys = sorted(block.grid)
         for k in keys:
             if _listify(block.grid[k]) == []:
@@ -670,7 +697,9 @@ def _algorithms(
             setting = ",".join(f"{k}={v}" for k, v in zip(keys, combo, strict=True))
             merged = {**block.params, **dict(zip(keys, combo, strict=True))}
             _checked_solver(solver, merged, file, where)
-            out.append(AlgorithmSpec(name, solver, setting, merged, variants, alg_runs, limit))
+            out.append(
+                AlgorithmSpec(name, solver, setting, merged, variants, alg_runs, limit, budget)
+            )
     keys_seen = [a.key for a in out]
     dupes = sorted({k for k in keys_seen if keys_seen.count(k) > 1})
     if dupes:
@@ -697,15 +726,25 @@ def _reference(block: ReferenceBlock, file: str | None, base: Path) -> Reference
         )
     return ReferencePolicy(
         solver=block.solver,
-        time_limit=block.time_limit,
+        time_limit=_wall(block, "time_limit", block.work),
         params=dict(block.params),
         workers=block.workers,
         warm_start=block.warm_start,
         known=_known_path(block.known, file, base),
         chain=_chain(block.chain, file),
         bounds=block.bounds,
-        bounds_time_limit=block.bounds_time_limit,
+        bounds_time_limit=_wall(block, "bounds_time_limit", block.bounds_work),
+        work=block.work,
+        bounds_work=block.bounds_work,
     )
+
+
+def _wall(block: _Block, key: str, work: float | None) -> float | None:
+    """A block's wall limit: as written; when not written, its default unless a work budget
+    is given (a work budget alone is deterministic: SPEC 13, no default wall cap added)."""
+    if key in block.model_fields_set or work is None:
+        return getattr(block, key)
+    return None
 
 
 def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
@@ -717,11 +756,12 @@ def _chain(blocks: list[ChainBlock], file: str | None) -> tuple[ChainStep, ...]:
         _checked_solver(block.solver, dict(block.params), file, where)
         step = ChainStep(
             block.solver,
-            block.time_limit,
+            _wall(block, "time_limit", block.work),
             dict(block.params),
             block.max_tasks,
             block.name,
             block.energy,
+            block.work,
         )
         if step.key in [s.key for s in out]:
             raise ConfigError(

@@ -83,9 +83,15 @@ VARIANTS = {
 }
 
 
-def demo_config(runs: int, time_limit: float) -> BenchConfig:
-    """The embedded benchmark config of the demo: one instance, CP-SAT references, the study's
-    three heuristics at paper settings in EA and EU, ``runs`` runs each."""
+#: CP-SAT's deterministic budget per reference (SPEC 13: the same proof on any machine and
+#: load; it proves both optima in about 1 deterministic second).
+DEMO_WORK = 30.0
+
+
+def demo_config(runs: int, work: float = DEMO_WORK) -> BenchConfig:
+    """The embedded benchmark config of the demo: one instance, CP-SAT references under a
+    deterministic ``work`` budget, the study's three heuristics at paper settings in EA and
+    EU, ``runs`` runs each."""
     knobs = {k: v for k, v in DEMO_INSTANCE.items() if k not in ("preset", "robots", "tasks")}
     knobs.pop("orders")
     knobs.pop("seed")
@@ -95,7 +101,7 @@ def demo_config(runs: int, time_limit: float) -> BenchConfig:
             "description": "easdst demo: the main job on an embedded default",
             "seed": 0,
             "runs": runs,
-            "reference": {"solver": "cpsat", "time_limit": time_limit, "warm_start": True},
+            "reference": {"solver": "cpsat", "work": work, "warm_start": True},
             "instances": [
                 {
                     "preset": DEMO_INSTANCE["preset"],
@@ -115,12 +121,10 @@ def demo_config(runs: int, time_limit: float) -> BenchConfig:
     )
 
 
-def _exact_row(
-    ref: ReferenceRow, energy: str, compiled: CompiledInstance, time_limit: float
-) -> DemoRow:
+def _exact_row(ref: ReferenceRow, energy: str, compiled: CompiledInstance, work: float) -> DemoRow:
     """A reference row, with its schedule re-solved (deterministic) for the Gantt chart and
     the EU execution."""
-    res = solve(compiled, "cpsat", VARIANTS[energy], time_limit=time_limit, seed=0)
+    res = solve(compiled, "cpsat", VARIANTS[energy], work=work, seed=0)
     executed = failures = None
     if energy == "unaware" and res.schedule is not None:
         run = execute_eu(compiled, res.schedule.assignment(compiled.n_tasks))
@@ -179,7 +183,7 @@ def _heuristic_row(
 def run_demo(
     out_dir: Path = Path("results/demo"),
     runs: int = 5,
-    time_limit: float = 60.0,
+    work: float = DEMO_WORK,
     console: Any = None,
 ) -> list[DemoRow]:
     """Run the demo; write its files to ``out_dir``; return the table rows."""
@@ -202,7 +206,7 @@ def run_demo(
     store_path = out_dir / "results.sqlite"
     for stale in out_dir.glob("results.sqlite*"):  # the demo always starts afresh
         stale.unlink()
-    config = demo_config(runs, time_limit)
+    config = demo_config(runs, work)
     with con.status(f"CP-SAT references (EA, EU), then APSO, PSO, GA x EA, EU x {runs} runs..."):
         run_benchmark(config, store_path, workers=1, command="easdst demo")
     with ResultStore.open(store_path) as store:
@@ -212,7 +216,7 @@ def run_demo(
     rows: list[DemoRow] = []
     exact: dict[str, Result] = {}
     for energy, variant in VARIANTS.items():
-        row = _exact_row(refs[(instance_id, variant.label())], energy, compiled, time_limit)
+        row = _exact_row(refs[(instance_id, variant.label())], energy, compiled, work)
         assert row.result is not None
         exact[energy] = row.result
         rows.append(row)

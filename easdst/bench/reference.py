@@ -178,6 +178,7 @@ def _chain_solve(
         step.solver,
         variant,
         time_limit=step.time_limit,
+        work=getattr(step, "work", None),
         workers=workers,
         params=dict(step.params),
         warm_start=warm,
@@ -219,10 +220,21 @@ def _ladder_sources(
     does (flow LP only if its arcs fit the time limit, the partition DP from 5 s on)."""
     from formulation.bounds import LP_MAX_ARCS, arc_count, bound_ladder
 
-    limit = policy.bounds_time_limit
+    work = getattr(policy, "bounds_work", None)
+    limit = None if work is not None else policy.bounds_time_limit
     lp = limit is None or arc_count(compiled, variant) <= 4 * LP_MAX_ARCS * max(limit, 0.1)
+    stop = None
+    if work is not None:  # deterministic (SPEC 13): every rung runs, the LPs on a work budget
+        from easdst.stop import Stop
+
+        stop = Stop.make(work=work, time_limit=policy.bounds_time_limit)
     rungs = bound_ladder(
-        compiled, variant, lp=lp, partition=limit is None or limit >= 5, lp_seconds=limit
+        compiled,
+        variant,
+        lp=lp,
+        partition=limit is None or limit >= 5,
+        lp_seconds=limit,
+        stop=stop,
     )
     return [
         SourceRow(

@@ -298,8 +298,20 @@ def _header(meta: dict[str, str]) -> list[str]:
         f"- made by: `{meta.get('command', '')}`",
         f"- created: {meta.get('created', '')}; last bench wall time {meta.get('last_wall_s', '?')} s",
         f"- machine: {meta.get('machine', '')}; easdst {meta.get('easdst_version', '')}",
+        *_budget_lines(meta),
         "",
     ]
+
+
+def _budget_lines(meta: dict[str, str]) -> list[str]:
+    """What budget each reference step and algorithm ran under (stores written since issue 32
+    record it; older stores print nothing here, so their reports are unchanged)."""
+    import json
+
+    if not meta.get("budgets"):
+        return []
+    budgets = json.loads(meta["budgets"])
+    return ["- budgets: " + "; ".join(f"{k}: {v}" for k, v in budgets.items())]
 
 
 def write_report(

@@ -200,6 +200,7 @@ def run_task(compiled: CompiledInstance, spec: RunSpec, config_hash: str) -> Run
             alg.solver,
             spec.variant,
             time_limit=alg.time_limit,
+            work=alg.work,
             seed=spec.seed,
             params=dict(alg.params),
         )
@@ -388,7 +389,31 @@ def _meta(config: BenchConfig, command: str) -> dict[str, str]:
         "easdst_version": getattr(easdst, "__version__", "?"),
         "python": platform.python_version(),
         "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cpus",
+        "budgets": json.dumps(budget_labels(config)),
     }
+
+
+def budget_labels(config: BenchConfig) -> dict[str, str]:
+    """Each reference step's and algorithm's budget as reports print it (SPEC 13): ``work N
+    (deterministic)`` or ``wall T s (timing: depends on the machine)``; the heuristics' own
+    stopping rule (iterations, stall) is deterministic too."""
+    from easdst.stop import Stop
+
+    def label(time_limit: float | None, work: float | None, own: str = "") -> str:
+        rule = Stop.make(time_limit=time_limit, work=work)
+        if rule.time_limit is None:
+            text = rule.label() if rule.work is not None else (own or "no limit")
+            return f"{text} (deterministic)"
+        return f"{rule.label()} (wall: depends on the machine's speed and load)"
+
+    out = {f"reference {s.key}": label(s.time_limit, s.work) for s in config.reference.steps()}
+    if config.reference.bounds:
+        ref = config.reference
+        out["reference bounds"] = label(ref.bounds_time_limit, ref.bounds_work)
+    for alg in config.algorithms:
+        own = "its own stopping rule" if alg.solver in ("apso", "pso", "ga") else ""
+        out[alg.key.rstrip("|")] = label(alg.time_limit, alg.work, own)
+    return out
 
 
 def _build_instances(

@@ -16,6 +16,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from easdst.cli._values import finite
 from easdst.cli.schedule import _print, _seconds, _variant
 
 
@@ -25,33 +26,48 @@ def bound_cmd(
     charging: str = typer.Option("full", "--charging", help="full or partial"),
     energy: str = typer.Option("aware", "--energy", help="aware (EA) or unaware (EU)"),
     time_limit: float | None = typer.Option(
-        None, "--time-limit", help="seconds for the optional rungs (none: all of them)"
+        None,
+        "--time-limit",
+        help="wall seconds for the optional rungs (none: all of them)",
+        callback=finite(low=0, open_low=True, high=7 * 24 * 3600.0),
+    ),
+    work: float | None = typer.Option(
+        None,
+        "--work",
+        help="deterministic budget of the LP rungs (the same bounds on any machine; SPEC 13)",
+        callback=finite(low=0, open_low=True, high=1e12),
     ),
     solution: Path | None = typer.Option(
         None, "--solution", help="Result JSON whose schedule's gap to report (default: greedy)"
     ),
-    eu_seconds: float = typer.Option(0.0, "--eu-seconds", help="EA: CP-SAT on EU this long"),
+    eu_seconds: float = typer.Option(
+        0.0,
+        "--eu-seconds",
+        help="EA: CP-SAT on EU this long",
+        callback=finite(low=0, high=7 * 24 * 3600.0),
+    ),
 ) -> None:
     """Every valid lower bound (the ladder), the best one, and a schedule's gap to it."""
     from easdst.compile import load_compiled
     from easdst.errors import EasdstError
     from easdst.result import Result
     from easdst.solvers import solve
+    from easdst.stop import Stop
     from easdst.verify import check_result
     from formulation.bounds import LP_MAX_ARCS, Bound, arc_count, best_bound, bound_ladder
 
     t0 = time.perf_counter()
     compiled = load_compiled(file)
     variant = _variant(sequence, charging, energy)
-    lp = time_limit is None or arc_count(compiled, variant) <= 4 * LP_MAX_ARCS * max(
-        time_limit, 0.1
-    )
+    wall = None if work is not None else time_limit
+    lp = wall is None or arc_count(compiled, variant) <= 4 * LP_MAX_ARCS * max(wall, 0.1)
     rungs = bound_ladder(
         compiled,
         variant,
         lp=lp,
-        partition=time_limit is None or time_limit >= 5,
-        lp_seconds=time_limit,  # also caps the flow split's branch and bound
+        partition=wall is None or wall >= 5,
+        lp_seconds=wall,  # also caps the flow split's branch and bound
+        stop=Stop.make(work=work, time_limit=time_limit) if work is not None else None,
     )
     skipped = [] if lp else ["flow-lp"]
     if variant.aware and eu_seconds > 0:

@@ -1,4 +1,9 @@
-"""Schedule commands: ``easdst solve``, ``check``, ``gantt``, ``simulate`` (SPEC section 10).
+"""Schedule commands: ``easdst solve``, ``params``, ``check``, ``gantt``, ``simulate`` (SPEC
+section 10).
+
+``--param KEY=VALUE`` strings go through the solver's params model (issue 32) before the
+instance is even loaded; ``easdst solve --help`` ends with every solver's keys, generated from
+the models, and ``easdst params SOLVER`` prints one solver's table.
 
 Instances are loaded with :func:`easdst.compile.load_compiled` (an instance file, or the output
 of ``easdst compile --json``); solutions are Result JSON files (:class:`easdst.result.Result`).
@@ -13,7 +18,9 @@ from typing import Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
+from typer.core import TyperCommand
 
 from easdst.cli._values import SEED_MAX, choice, finite
 from easdst.errors import EasdstError
@@ -39,19 +46,15 @@ def _variant(sequence: str, charging: str, energy: str) -> Any:
     return Variant(sequence=sequence, charging=charging, energy=energy)  # type: ignore[arg-type]
 
 
-def _warm_start(
-    name: str | None, compiled: Any, variant: Any, seed: int, time_limit: float | None
-) -> Any:
-    """A Result to warm-start from: a solver's (greedy, apso, ga, pso, ig) or a solution file."""
+def _warm_start(name: str | None, compiled: Any) -> Any:
+    """What to warm-start from: a heuristic's name (greedy, apso, ga, pso, ig; the registry
+    runs it inside the same time limit) or a solution file's Result."""
     if name is None:
         return None
     from easdst.result import Result
-    from easdst.solvers import solve
 
     if name.lower() in _WARM_SOLVERS:
-        limit = None if time_limit is None else max(time_limit / 4, 0.1)
-        with _err.status(f"warm start: {name} ..."):
-            return solve(compiled, name.lower(), variant, seed=seed, time_limit=limit)
+        return name.lower()
     path = Path(name)
     if not path.exists():
         raise EasdstError(
@@ -67,7 +70,8 @@ def _warm_start(
 
 
 def parse_params(pairs: list[str]) -> dict[str, str]:
-    """``--param KEY=VALUE`` pairs as a dict of strings (each solver checks and converts them)."""
+    """``--param KEY=VALUE`` pairs as a dict of strings; the solver's params model
+    (:data:`easdst.solvers.PARAMS`) checks and converts them."""
     params: dict[str, str] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
@@ -86,9 +90,20 @@ def _seconds(value: int | None) -> str:
 
 
 def _summary_table(result: Any) -> Table:
-    """One row: solver, variant, status, makespan, bound (gap), runtime, verified."""
+    """One row: solver, variant, status, makespan, bound (gap), runtime, what stopped it
+    (SPEC 13), verified."""
     table = Table(title=f"instance {result.instance}")
-    for col in ("solver", "variant", "status", "makespan s", "bound s (gap)", "time s", "verified"):
+    cols = (
+        "solver",
+        "variant",
+        "status",
+        "makespan s",
+        "bound s (gap)",
+        "time s",
+        "stop",
+        "verified",
+    )
+    for col in cols:
         table.add_column(col, no_wrap=True)
     bound = _seconds(result.bound)
     if result.gap is not None:
@@ -100,6 +115,7 @@ def _summary_table(result: Any) -> Table:
         _seconds(result.objective),
         bound,
         f"{result.runtime_s:.2f}",
+        str(result.stop_reason or "-"),
         "yes" if result.verified else "-",
     )
     return table
@@ -124,7 +140,17 @@ def solve_cmd(
         callback=choice("aware", "unaware"),
     ),
     time_limit: float | None = typer.Option(
-        None, "--time-limit", help="seconds", callback=finite(low=0, open_low=True)
+        None,
+        "--time-limit",
+        help="wall seconds from the start of the solve, warm start included (at most a week)",
+        callback=finite(low=0, open_low=True, high=7 * 24 * 3600.0),
+    ),
+    work: float | None = typer.Option(
+        None,
+        "--work",
+        help="deterministic work budget, bit-identical on any machine: decodes (heuristics), "
+        "CP-SAT deterministic seconds (cpsat, lbbd), B&B nodes (milp)",
+        callback=finite(low=0, open_low=True, high=1e12),
     ),
     seed: int = typer.Option(0, "--seed", help="random seed", min=0, max=SEED_MAX),
     workers: int = typer.Option(1, "--workers", help="threads for exact solvers", min=1, max=256),
@@ -141,32 +167,39 @@ def solve_cmd(
         None,
         "--param",
         help="solver setting KEY=VALUE, repeatable (e.g. stall=0, mutation=0.02, "
-        "seed_greedy=true, population=50, wait_repair=true, charge_rule=paper)",
+        "seed_greedy=true, population=50, wait_repair=true, charge_rule=paper); each "
+        "solver's keys are listed below and by `easdst params SOLVER`",
     ),
 ) -> None:
     """Solve an instance, verify the schedule, print a summary and write the Result JSON."""
     from easdst.compile import check_possible, load_compiled
     from easdst.files import check_output_file
-    from easdst.solvers import solve
+    from easdst.solvers import check_solver, solve, warm_up
 
     if output is not None:
         check_output_file(output)
-    variant = _variant(sequence, charging, energy)
-    with _err.status(f"loading {file} ..."):
-        compiled = load_compiled(file)
-    check_possible(compiled, variant, file=str(file))  # SPEC 10: refuse before any solver runs
-    hint = _warm_start(warm_start, compiled, variant, seed, time_limit)
     params: dict[str, Any] = parse_params(param or [])
     if population is not None:
         params["population"] = population
     if iterations is not None:
         params["iterations"] = iterations
+    check_solver(solver, params)  # a bad --param is refused before anything loads or runs
+    variant = _variant(sequence, charging, energy)
+    with _err.status(f"loading {file} ..."):
+        compiled = load_compiled(file)
+    check_possible(compiled, variant, file=str(file))  # SPEC 10: refuse before any solver runs
+    hint = _warm_start(warm_start, compiled)
+    with _err.status("compiling the solver's kernels (before the clock; once per cache) ..."):
+        took = warm_up(solver)
+    if took > 5:
+        _err.print(f"compiled {solver}'s kernels in {took:.0f} s (not counted in its time)")
     with _err.status(f"solving {compiled.name} with {solver} ({variant.label()}) ..."):
         result = solve(
             compiled,
             solver,
             variant,
             time_limit=time_limit,
+            work=work,
             seed=seed,
             workers=workers,
             params=params,
@@ -338,9 +371,55 @@ def simulate_cmd(
     _print(table)
 
 
+def params_help() -> str:
+    """The epilog of ``easdst solve --help``: one paragraph per solver, from its params model
+    (:func:`easdst.params.summary`)."""
+    from easdst.params import summary
+    from easdst.solvers import SOLVERS, params_model
+
+    head = (
+        "Parameters (--param KEY=VALUE, shown as KEY=DEFAULT (type, range); "
+        "`easdst params SOLVER` gives each one's meaning):"
+    )
+    return "\n\n".join([head, *(f"{name}: {summary(params_model(name))}" for name in SOLVERS)])
+
+
+class _SolveCommand(TyperCommand):
+    """``easdst solve``, whose help ends with every solver's parameters: generated when the
+    help is shown, so the CLI does not import every solver to start."""
+
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        if self.epilog is None:
+            text = params_help()
+            self.epilog = escape(text) if self.rich_markup_mode == "rich" else text
+        super().format_help(ctx, formatter)
+
+
+def params_cmd(
+    solver: str = typer.Argument(..., help="cpsat, milp[:backend], lbbd, brute, greedy, ..."),
+) -> None:
+    """List a solver's parameters (--param KEY=VALUE): type, default, range and meaning."""
+    from easdst.params import param_rows
+    from easdst.solvers import params_model
+
+    model = params_model(solver)
+    table = Table(title=f"{solver}: parameters")
+    for col in ("parameter", "type", "default"):
+        table.add_column(col, no_wrap=True)
+    table.add_column("range", overflow="fold")
+    table.add_column("meaning", overflow="fold")
+    for row in param_rows(model):
+        cells = (row.name, row.type, row.default, row.range, row.doc.replace("`", ""))
+        table.add_row(*(escape(c) for c in cells))
+    _print(table)
+    if model.passthrough:
+        _out.print(escape(model.passthrough))
+
+
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
-    app.command("solve")(solve_cmd)
+    app.command("solve", cls=_SolveCommand)(solve_cmd)
+    app.command("params")(params_cmd)
     app.command("check")(check_cmd)
     app.command("gantt")(gantt_cmd)
     app.command("simulate")(simulate_cmd)

@@ -55,7 +55,7 @@ def to_result(
         result = Result(
             solver=solver,
             variant=variant,
-            status=status if status in ("time_limit", "error") else NO_SOLUTION,
+            status=status if status == "error" else NO_SOLUTION,
             runtime_s=runtime_s,
             seed=seed,
             bound=bound,

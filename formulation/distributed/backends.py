@@ -24,7 +24,8 @@ class SolveOutcome:
     Parameters
     ----------
     status
-        ``"optimal"``, ``"time_limit"`` (a solution, not proven) or ``"infeasible"``.
+        ``"optimal"``, ``"feasible"`` (a solution, not proven), ``"no_solution"`` (none, no
+        proof) or ``"infeasible"`` (SPEC section 6).
     objective
         Value of the model objective at the returned solution (``None`` without one).
     bound
@@ -96,11 +97,11 @@ def _solve_cpsat(
     if code == cp_model.OPTIMAL:
         status = "optimal"
     elif code == cp_model.FEASIBLE:
-        status = "time_limit"
+        status = "feasible"
     elif code == cp_model.INFEASIBLE:
         return SolveOutcome("infeasible", None, None, (), elapsed)
     else:  # no solution in time; CP-SAT's bound is still valid
-        return SolveOutcome("time_limit", None, solver.best_objective_bound, (), elapsed)
+        return SolveOutcome("no_solution", None, solver.best_objective_bound, (), elapsed)
     values = tuple(float(solver.value(x)) for x in v)
     return SolveOutcome(
         status, int(round(solver.objective_value)), solver.best_objective_bound, values, elapsed
@@ -142,10 +143,10 @@ def _solve_highs(m: LinearModel, time_limit: float) -> SolveOutcome:
     if tc == TerminationCondition.infeasible:
         return SolveOutcome("infeasible", None, None, (), elapsed)
     if res.best_feasible_objective is None:
-        return SolveOutcome("time_limit", None, res.best_objective_bound, (), elapsed)
+        return SolveOutcome("no_solution", None, res.best_objective_bound, (), elapsed)
     res.solution_loader.load_vars()
     values = tuple(float(pyo.value(pm.v[j])) for j in idx)
-    status = "optimal" if tc == TerminationCondition.optimal else "time_limit"
+    status = "optimal" if tc == TerminationCondition.optimal else "feasible"
     objective = int(round(sum(c * values[j] for j, c in m.objective.items())))
     return SolveOutcome(status, objective, float(res.best_objective_bound), values, elapsed)
 

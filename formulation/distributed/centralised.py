@@ -57,8 +57,10 @@ def solve_centralised(
         assert all(not local_violations(inst, i, plan) for i in range(len(inst.devices)))
         objective = score(inst, plan).objective
         bound = _valid_bound(out.bound, objective)
+        # the start plan is a schedule without proof: feasible (SPEC 6), unless it was refuted
+        status = "feasible" if out.status == "no_solution" else out.status
         return CentralisedResult(
-            solver, out.status, objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
+            solver, status, objective, bound, plan, out.runtime_s, len(m.names), len(m.rows)
         )
     plan = tuple(plan_from_values(m, out.values, empty_plan(inst)))
     for i in range(len(inst.devices)):

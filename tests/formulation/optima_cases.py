@@ -59,7 +59,7 @@ def random_case(seed: int) -> Case | None:
         battery=0.08 + 0.02 * (k % 5),
     )
     variant = RANDOM_VARIANTS[k % len(RANDOM_VARIANTS)]
-    res = solve(ci, "cpsat", variant, time_limit=20)
+    res = solve(ci, "cpsat", variant, work=20.0)  # deterministic: the same cases anywhere
     if res.status == "infeasible":
         return None
     assert res.status == "optimal" and res.objective is not None, res.status

@@ -136,3 +136,38 @@ def test_column_generation_bound_never_exceeds_the_optimum(seed: int) -> None:
     cb = ColumnBound(case.ci, case.variant)
     value = cb.bound(lower_bound(case.ci, case.variant), case.optimum + 200, 20)
     assert value <= case.optimum
+
+
+def test_bound_ladder_under_a_work_rule_is_identical_on_a_loaded_machine() -> None:
+    import subprocess
+    import sys
+
+    from easdst.compile import compile_instance
+    from easdst.generate import generate
+    from easdst.stop import Stop
+
+    # paper-c N = 6, M = 16: the flow LP and part of the charge split's branch and bound fit
+    # in 0.13 deterministic seconds (the whole split needs about 0.15)
+    ci = compile_instance(generate("paper-c", robots=6, tasks=16, seed=0))
+    variant = Variant("fixed", "full")
+
+    def ladder() -> list[tuple[str, int | None, float | None]]:
+        rungs = bound_ladder(ci, variant, stop=Stop(work=0.13))
+        return [(b.name, b.value, b.work) for b in rungs]
+
+    quiet = ladder()
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        loaded = ladder()
+    finally:
+        for p in burners:
+            p.kill()
+            p.wait()
+    assert quiet == loaded
+    values = {name: value for name, value, _ in quiet}
+    whole = {b.name: b.value for b in bound_ladder(ci, variant, lp_seconds=None)}
+    assert values["flow-lp"] == whole["flow-lp"]
+    assert values["flow-lp"] < values["flow-split"] < whole["flow-split"]  # the budget binds
+    work = {name: w for name, _, w in quiet}
+    assert work["flow-split"] is not None and work["flow-split"] <= 0.13 * 1.05
+    assert work["dp-single"] is None  # the rungs that always run to their end

@@ -15,6 +15,9 @@ from easdst.solvers import solve
 from formulation.common import canonical_robot_order, plan_to_schedule, schedule_to_plan
 from formulation.cpsat import CpSatModel
 
+#: Deterministic budgets for the tests that expect a proof (SPEC 13: no wall clock decides a
+#: correctness test): CP-SAT deterministic seconds, HiGHS branch-and-bound nodes.
+PROOF_WORK = {"cpsat": 30.0, "milp": 100_000}
 FIXED_FULL = Variant("fixed", "full")
 
 
@@ -41,7 +44,7 @@ def test_cpsat_accepts_a_decoder_schedule_as_a_complete_feasible_hint(variant: V
             "cpsat",
             variant,
             warm_start=hint,
-            time_limit=10,
+            work=10.0,
             params={"fix_variables_to_their_hinted_value": True},
         )
         assert fixed.stats["start"] == "warm_start"
@@ -74,7 +77,7 @@ def test_hint_round_trips_through_schedule_and_plan() -> None:
 def test_time_limited_run_reports_a_bound_below_its_objective() -> None:
     compiled = synthetic(seed=11, robots=3, tasks=14, capacity=1, battery=0.2)
     res = solve(compiled, "cpsat", Variant("free", "partial"), time_limit=0.5)
-    assert res.status in ("time_limit", "optimal")
+    assert res.status in ("feasible", "optimal")
     assert res.objective is not None and res.bound is not None
     assert res.bound <= res.objective
     assert (res.status == "optimal") == (res.bound == res.objective)
@@ -84,20 +87,20 @@ def test_impossible_deadline_is_reported_infeasible() -> None:
     compiled = synthetic(seed=2, robots=2, tasks=4)
     tight = compiled.replace(deadline=np.full(compiled.n_orders, int(compiled.task_time.max()) + 1))
     for solver in ("cpsat", "milp"):
-        res = solve(tight, solver, FIXED_FULL, time_limit=10)
+        res = solve(tight, solver, FIXED_FULL, work=PROOF_WORK[solver])
         assert res.status == "infeasible" and res.schedule is None
 
 
 def test_deadline_that_only_search_can_refute_is_reported_infeasible() -> None:
     compiled = synthetic(seed=1, robots=2, tasks=5, battery=0.3)
-    best = solve(compiled, "cpsat", FIXED_FULL, time_limit=10)
+    best = solve(compiled, "cpsat", FIXED_FULL, work=PROOF_WORK["cpsat"])
     assert best.status == "optimal" and best.objective is not None
     # every order due one ds before the optimum: the bounds alone cannot see it
     tight = compiled.replace(
         deadline=np.full(compiled.n_orders, best.objective - 1), ordered_orders=False
     )
     for solver in ("cpsat", "milp"):
-        res = solve(tight, solver, FIXED_FULL, time_limit=20)
+        res = solve(tight, solver, FIXED_FULL, work=PROOF_WORK[solver])
         assert res.status == "infeasible"
 
 
@@ -109,7 +112,7 @@ def test_unknown_cpsat_parameter_is_a_solver_error() -> None:
 def _optimum(model: CpSatModel) -> int:
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    solver.parameters.max_time_in_seconds = 30
+    solver.parameters.max_deterministic_time = 30  # SPEC 13: no wall clock in a correctness test
     assert solver.solve(model.model) == cp_model.OPTIMAL
     return int(solver.objective_value)
 
@@ -137,8 +140,8 @@ def test_canonical_robot_order_sorts_identical_robots_by_first_task() -> None:
 @pytest.mark.parametrize("variant", [FIXED_FULL, Variant("free", "partial")])
 def test_optional_workload_constraints_keep_the_optimum(variant: Variant) -> None:
     compiled = synthetic(seed=1, robots=2, tasks=5, capacity=1, battery=0.12)
-    plain = solve(compiled, "cpsat", variant, time_limit=30)
-    strong = solve(compiled, "cpsat", variant, time_limit=30, params={"workload": True})
+    plain = solve(compiled, "cpsat", variant, work=30.0)
+    strong = solve(compiled, "cpsat", variant, work=30.0, params={"workload": True})
     assert plain.status == strong.status == "optimal"
     assert plain.objective == strong.objective
 
@@ -151,7 +154,7 @@ def test_workload_constraints_accept_a_complete_hint() -> None:
             "cpsat",
             FIXED_FULL,
             warm_start=hint,
-            time_limit=10,
+            work=10.0,
             params={"fix_variables_to_their_hinted_value": True, "workload": True},
         )
         assert fixed.stats["cp_status"] == "OPTIMAL"
@@ -195,8 +198,15 @@ def test_a_limit_spent_before_the_solver_starts_returns_the_start_plan(solver: s
     res = solve(compiled, solver, FIXED_FULL, time_limit=1e-6)
     assert res.stats["start"] == "greedy"
     assert res.stats["termination"].startswith("time limit while")
-    assert res.status == "time_limit" and res.schedule is not None
+    assert res.status == "feasible" and res.schedule is not None
     assert res.verified is True
+
+
+def _budget(seconds: float) -> object:
+    from easdst.stop import Clock, Stop
+    from formulation.common import Budget
+
+    return Budget(Clock(Stop(time_limit=seconds)))
 
 
 def _frame(plan: object, bound: int) -> object:
@@ -206,29 +216,29 @@ def _frame(plan: object, bound: int) -> object:
 
 
 def test_exact_result_without_plan_or_proof_is_no_solution_with_the_root_bound() -> None:
-    from formulation.common import NO_SOLUTION, Budget, Outcome, exact_result
+    from formulation.common import NO_SOLUTION, Outcome, exact_result
 
     compiled = synthetic(seed=3, robots=3, tasks=7)
     res = exact_result(
-        compiled, "cpsat", FIXED_FULL, _frame(None, 400), Outcome(bound=350), Budget(1.0), {}
+        compiled, "cpsat", FIXED_FULL, _frame(None, 400), Outcome(bound=350), _budget(1.0), {}
     )  # type: ignore[arg-type]
     assert res.status == NO_SOLUTION and res.schedule is None and res.objective is None
     assert res.bound == 400  # the largest valid bound: the root bound beats the solver's
 
 
 def test_exact_result_is_optimal_only_when_the_bound_meets_the_objective() -> None:
-    from formulation.common import Budget, Outcome, exact_result
+    from formulation.common import Outcome, exact_result
 
     compiled = synthetic(seed=3, robots=3, tasks=7, capacity=1, battery=0.15)
     plan = schedule_to_plan(compiled, feasible_particles(compiled, 1)[0].schedule)  # type: ignore[arg-type]
     assert plan is not None
     span = plan.makespan(compiled)
     fr = _frame(plan, span - 10)
-    below = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span - 5), Budget(1), {})  # type: ignore[arg-type]
-    assert below.status == "time_limit" and below.bound == span - 5
-    met = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span), Budget(1), {})  # type: ignore[arg-type]
+    below = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span - 5), _budget(1), {})  # type: ignore[arg-type]
+    assert below.status == "feasible" and below.bound == span - 5
+    met = exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span), _budget(1), {})  # type: ignore[arg-type]
     assert met.status == "optimal" and met.bound == met.objective == span
     with pytest.raises(RuntimeError, match="bound"):
-        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span + 1), Budget(1), {})  # type: ignore[arg-type]
+        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(plan, span + 1), _budget(1), {})  # type: ignore[arg-type]
     with pytest.raises(RuntimeError, match="infeasible"):
-        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(infeasible=True), Budget(1), {})  # type: ignore[arg-type]
+        exact_result(compiled, "cpsat", FIXED_FULL, fr, Outcome(infeasible=True), _budget(1), {})  # type: ignore[arg-type]

@@ -41,7 +41,9 @@ def instance(name: str) -> CompiledInstance:
 
 @cache
 def solved(name: str, variant: str, solver: str) -> Result:
-    return solve(instance(name), solver, VARIANTS[variant], time_limit=60, seed=1, workers=1)
+    # deterministic budgets (SPEC 13): CP-SAT deterministic seconds, HiGHS nodes
+    work = {"milp": 1_000_000}.get(solver, 60.0)
+    return solve(instance(name), solver, VARIANTS[variant], work=work, seed=1, workers=1)
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
@@ -150,6 +152,6 @@ def test_posted_root_bound_never_cuts_off_the_optimum(name: str, variant: str) -
     model = CpSatModel(compiled, VARIANTS[variant], int(compiled.deadline.max()), 0)
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    solver.parameters.max_time_in_seconds = 30
+    solver.parameters.max_deterministic_time = 30
     assert solver.solve(model.model) == cp_model.OPTIMAL
     assert int(solver.objective_value) == proven.objective  # the same optimum with bound 0

@@ -67,7 +67,9 @@ def test_exact_model_re_proves_the_shipped_optimum(
     from easdst.solvers import solve
 
     ci = load_compiled(ROOT / _record(stem)["file"])
-    res = solve(ci, solver, VARIANTS[label], time_limit=120, seed=0, workers=1)
+    # deterministic budgets (SPEC 13): CP-SAT/lbbd deterministic seconds, HiGHS nodes
+    work = {"milp": 1_000_000}.get(solver.partition(":")[0], 120.0)
+    res = solve(ci, solver, VARIANTS[label], work=work, seed=0, workers=1)
     assert res.status == "optimal"
     assert res.objective == res.bound == optimum
 

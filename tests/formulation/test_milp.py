@@ -56,7 +56,7 @@ def test_warm_started_milp_is_never_worse_than_its_hint() -> None:
 def test_time_limited_milp_reports_status_and_bound_honestly() -> None:
     compiled = synthetic(seed=11, robots=3, tasks=10, capacity=1, battery=0.2)
     res = solve(compiled, "milp", Variant("free", "partial"), time_limit=1)
-    assert res.status in ("time_limit", "optimal")
+    assert res.status in ("feasible", "optimal")
     if res.objective is not None:
         assert res.bound is not None and res.bound <= res.objective
         assert (res.status == "optimal") == (res.bound == res.objective)

@@ -146,11 +146,11 @@ def test_evolutionary_factor_on_a_hand_computed_swarm() -> None:
 
 def test_a_run_keeps_parameters_in_their_ranges_and_learns_only_when_converging() -> None:
     from easdst.compiled import synthetic
-    from heuristics.apso import APSO_DEFAULTS, AdaptiveSwarm
-    from heuristics.base import Context, parse_params
+    from heuristics.apso import AdaptiveSwarm, ApsoParams
+    from heuristics.base import Context
 
     ci = synthetic(seed=1, robots=3, tasks=8, battery=0.4)
-    params = parse_params({"population": 15}, APSO_DEFAULTS)
+    params = ApsoParams.parse("apso", {"population": 15})
     ctx = Context(ci, params, np.random.default_rng(4), energy_aware=True, free=False)
     swarm = AdaptiveSwarm(ctx)
     swarm.start(ctx)

@@ -50,7 +50,7 @@ def test_brute_force_refuses_large_instances_and_free_sequence():
 def test_brute_force_stops_at_its_time_limit():
     ci = synthetic(0, robots=4, tasks=11, deadline_slack=20)
     result = solve(ci, "brute", time_limit=0.0)
-    assert result.status == "time_limit"
+    assert result.status == "feasible" and result.stop_reason == "time"
     assert result.evaluations < 4**11
 
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from easdst.compiled import synthetic
-from heuristics.base import Context, parse_params
-from heuristics.ga import GA_DEFAULTS, Genetic
+from heuristics.base import Context
+from heuristics.ga import GaParams, Genetic
 
 
 def _ga(**params) -> tuple[Genetic, Context]:
     ci = synthetic(seed=3, robots=6, tasks=12, battery=0.4)
-    p = parse_params({"population": 40, **params}, GA_DEFAULTS)
+    p = GaParams.parse("ga", {"population": 40, **params})
     ctx = Context(ci, p, np.random.default_rng(5), energy_aware=True, free=False)
     return Genetic(ctx), ctx
 

@@ -70,7 +70,10 @@ def test_results_carry_typed_history_and_counters(tight, solver: str) -> None:
     assert r.history is not None and len(r.history.best) == len(r.history.mean) == 7
     assert all(a >= b for a, b in zip(r.history.best, r.history.best[1:], strict=False))
     assert r.history.best[-1] == r.objective
-    assert r.trace is not None and [v for _, v in r.trace] == r.history.best
+    # the incumbent log: each feasible improvement once, ending at the objective
+    improving = [v for i, v in enumerate(r.history.best) if i == 0 or v < r.history.best[i - 1]]
+    assert r.trace is not None and [v for _, v in r.trace] == improving
+    assert r.stop_reason == "work"  # its own iteration count: deterministic work
     assert r.execution is not None and r.execution.planned_makespan == r.objective
     assert r.execution.executed_makespan == r.objective and r.execution.failures == 0
 

@@ -73,7 +73,7 @@ def test_ig_starts_from_a_warm_start_and_keeps_it_at_zero_iterations():
 
 def test_ig_refuses_unknown_parameters_and_values():
     ci = synthetic(0)
-    with pytest.raises(SolverError, match="unknown ig parameter"):
+    with pytest.raises(SolverError, match="unknown parameter 'popsize' for ig"):
         solve(ci, "ig", params={"popsize": 3})
     with pytest.raises(SolverError, match="charge_rule"):
         solve(ci, "ig", params={"charge_rule": "exact"})
@@ -117,7 +117,7 @@ def _small_cases():
         cases.append((load_compiled(path), entry["optimum"]))
     for k in range(30):
         ci = random_small(k)
-        exact = solve(ci, "cpsat", time_limit=30)
+        exact = solve(ci, "cpsat", work=30.0)  # deterministic: the same cases on any machine
         if exact.status == "optimal":  # two of the 30 are infeasible (proven)
             cases.append((ci, exact.objective))
     return cases
@@ -169,7 +169,7 @@ def test_every_ig_proposal_scores_what_a_full_decode_of_it_gives_under_the_wait_
 
     ci = compile_instance(generate("paper-a", tasks=40, seed=0))
     assert ci.ordered_orders
-    p = ig.parse_params({})
+    p = ig.IgParams.parse("ig", {})
     flags = (True, 1.0, True, False)
     state, scratch = ig.Search(ci, flags, free), ig.Search(ci, flags, free)
     assign, order = ig._start(ci, SolveOptions(variant=Variant()), p, free)

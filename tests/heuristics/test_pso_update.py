@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from easdst.compiled import synthetic
-from heuristics.base import Context, parse_params
+from heuristics.base import Context
 from heuristics.encoding import fold
-from heuristics.pso import PSO_DEFAULTS, ParticleSwarm
+from heuristics.pso import ParticleSwarm, PsoParams
 
 
 def _swarm(form: str, v_max: float = 0.2, robots: int = 4) -> tuple[ParticleSwarm, Context]:
     ci = synthetic(seed=0, robots=robots, tasks=5)
-    params = parse_params({"population": 3, "form": form, "v_max": v_max}, PSO_DEFAULTS)
+    params = PsoParams.parse("pso", {"population": 3, "form": form, "v_max": v_max})
     ctx = Context(ci, params, np.random.default_rng(0), energy_aware=True, free=False)
     swarm = ParticleSwarm(ctx)
     swarm.x = np.array([[0.5, 1.5, 2.5, 3.5, 0.1]] * 3)
@@ -53,7 +53,7 @@ def test_positions_always_stay_in_the_box() -> None:
 
 def test_personal_bests_never_get_worse_over_a_run() -> None:
     ci = synthetic(seed=2, robots=3, tasks=8, battery=0.4)
-    params = parse_params({"population": 12}, PSO_DEFAULTS)
+    params = PsoParams.parse("pso", {"population": 12})
     ctx = Context(ci, params, np.random.default_rng(1), energy_aware=True, free=True)
     swarm = ParticleSwarm(ctx)
     swarm.start(ctx)

@@ -81,6 +81,36 @@ def test_bad_config_names_the_field(changes, field):
     assert info.value.field == field
 
 
+@pytest.mark.parametrize(
+    ("algorithm", "field"),
+    [
+        ('solver = "cpsat"\nparams = { num_workers = "two" }', "params.num_workers"),
+        ('solver = "ig"\nparams = { temperature = nan }', "params.temperature"),
+        ('solver = "ga"\ngrid = { mutation = [0.1, 2.0] }', "params.mutation"),
+    ],
+)
+def test_algorithm_params_go_through_the_solvers_model_at_load(tmp_path, algorithm, field):
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        'name = "t"\n[[instances]]\nsynthetic = { robots = 2, tasks = 4 }\nseeds = [0]\n'
+        f"[[algorithms]]\n{algorithm}\n"
+    )
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert info.value.field == f"algorithms[0].{field}"
+    assert str(path) in str(info.value)
+    assert algorithm.split('"')[1] in info.value.detail  # the solver is named
+
+
+def test_reference_chain_params_are_checked_and_kept_as_written():
+    chain = [{"solver": "cpsat", "time_limit": 5, "params": {"symmetry": "false"}}]
+    cfg = _config(reference={"chain": chain})
+    assert cfg.reference.chain[0].params == {"symmetry": "false"}  # digests stay as before
+    with pytest.raises(ConfigError) as info:
+        _config(reference={"chain": [{**chain[0], "params": {"symmetry": "maybe"}}]})
+    assert info.value.field == "reference.chain[0].params.symmetry"
+
+
 def test_repeated_instance_ids_are_refused():
     block = {"synthetic": {"robots": 2, "tasks": 4}, "seeds": [0]}
     with pytest.raises(ConfigError, match="repeat"):

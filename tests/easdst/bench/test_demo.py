@@ -4,7 +4,7 @@ from easdst.bench.demo import run_demo
 
 
 def test_demo_writes_its_files_and_measures_heuristics_against_the_optimum(tmp_path):
-    rows = run_demo(tmp_path, runs=2, time_limit=60)
+    rows = run_demo(tmp_path, runs=2)
     for name in (
         "map.png",
         "gantt-optimum.png",

@@ -52,3 +52,34 @@ def test_scenario_c_names_the_preset_and_leaves_its_knobs_to_it():
     assert block["robots"] == [4, 6]
     assert min(block["tasks"]) == 10 and max(block["tasks"]) == 40 and 16 in block["tasks"]
     assert len(block["seeds"]) >= 5
+
+
+#: Committed configs whose references are still wall-bound, with why (issue 32): their stores
+#: were made by these configs and have not been rerun under work budgets yet.
+WALL_BOUND_REFERENCES = {
+    "study-c.toml": "its 41.6-min store not rerun yet (lbbd-600 and cpsat-eu steps)",
+    "equal-time-refs.toml": "the equal-time protocol's reference store not rerun yet",
+}
+
+
+def _deterministic(step) -> bool:
+    """A work budget without a wall cap, or CP-SAT's deterministic time with a wall cap at
+    least five times above it (the paper configs: their caps never bound, results/README.md)."""
+    if step.work is not None:
+        return step.time_limit is None
+    det = step.params.get("max_deterministic_time")
+    return det is not None and (step.time_limit is None or step.time_limit >= 5 * det)
+
+
+def test_every_committed_reference_runs_under_a_deterministic_budget():
+    wall_bound = set()
+    for path in sorted(BENCH.glob("*.toml")):
+        try:
+            cfg = load_config(path)
+        except Exception:  # noqa: BLE001 - navigation and swarm configs have their own format
+            continue
+        steps = cfg.reference.steps()
+        ladder_ok = not cfg.reference.bounds or cfg.reference.bounds_work is not None
+        if not ladder_ok or not all(_deterministic(s) for s in steps):
+            wall_bound.add(path.name)
+    assert wall_bound == set(WALL_BOUND_REFERENCES)

@@ -90,7 +90,7 @@ def cpsat_single_robot(
     md.minimize(end)
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
-    solver.parameters.max_time_in_seconds = 20
+    solver.parameters.max_deterministic_time = 20  # not the wall clock: a correctness check
     status = solver.solve(md)
     if status == cp_model.INFEASIBLE:
         return None

@@ -460,7 +460,7 @@ def test_centralised_optimum_matches_brute_force_on_a_tiny_instance():
 def test_centralised_at_a_time_limit_returns_a_feasible_plan_its_value_and_a_bound():
     inst = generate(devices=40, slots=24, seed=25, coupling=0.7, radius=0.18)
     res = solve_centralised(inst, "cpsat", time_limit=1.0)  # usually stops unproven
-    assert res.status in ("time_limit", "optimal")
+    assert res.status in ("feasible", "optimal")
     assert all(not local_violations(inst, i, res.plan) for i in range(len(inst.devices)))
     assert score(inst, res.plan).objective == res.objective > 0
     assert res.bound >= res.objective and 0 <= res.gap <= 1
