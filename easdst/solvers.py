@@ -232,6 +232,34 @@ def warm_up(solver: str) -> float:
     return time.perf_counter() - t0
 
 
+#: The parts of the stop rule each solver honours (SPEC 13); a rule with another part is
+#: refused before anything runs. Exact solvers have no iterations to count.
+STOP_PARTS: dict[str, frozenset[str]] = {
+    **{
+        h: frozenset({"time_limit", "work", "no_improvement", "first_feasible"})
+        for h in ("greedy", "apso", "pso", "ga", "ig", "lbbd")
+    },
+    "brute": frozenset({"time_limit", "work", "first_feasible"}),
+    "cpsat": frozenset({"time_limit", "work", "first_feasible"}),
+    "milp": frozenset({"time_limit", "work", "first_feasible"}),
+}
+
+
+def _check_rule(solver: str, rule: Stop | None) -> None:
+    """Refuse a part of the rule that ``solver`` cannot honour, in one line."""
+    if rule is None:
+        return
+    base = split_name(solver)[0]
+    given = {k for k, v in rule.model_dump().items() if v not in (None, False)}
+    unknown = sorted(given - STOP_PARTS.get(base, given))
+    if unknown:
+        raise SolverError(
+            f"{base} cannot stop on {', '.join(unknown)}",
+            field=f"stop.{unknown[0]}",
+            fix="use " + ", ".join(sorted(STOP_PARTS[base])),
+        )
+
+
 def _rule(stop: Stop | None, time_limit: float | None, work: float | None) -> Stop | None:
     """The one stop rule of a call: ``stop`` tightened by ``time_limit`` and ``work`` (a bad
     limit is refused with one line, :meth:`easdst.stop.Stop.make`)."""
@@ -293,6 +321,11 @@ def _never_worse(result: Result, hint: Result | None, compiled: CompiledInstance
     objective = int(report.makespan)
     if result.objective is not None and result.objective <= objective:
         return result
+    if result.status == Status.INFEASIBLE:
+        raise ScheduleBug(
+            f"{result.solver} proves infeasible an instance whose warm start verifies "
+            f"({objective} ds): a bug; report it with the instance"
+        )
     bound = result.bound if result.bound is None else min(int(result.bound), objective)
     result.schedule, result.objective, result.bound = hint.schedule, objective, bound
     result.status = Status.OPTIMAL if bound is not None and bound >= objective else Status.FEASIBLE
@@ -369,6 +402,7 @@ def solve(
     fn = get_solver(solver)
     typed = check_solver(solver, params, compiled.n_tasks).given()  # converted: no strings
     rule = _rule(stop, time_limit, work)
+    _check_rule(solver, rule)
     variant = variant or Variant()
     warm_up(base)
     t0 = time.perf_counter()

@@ -818,6 +818,10 @@ def _solver(options: SolveOptions, budget: Budget) -> cp_model.CpSolver:
     if work is not None:  # SPEC 13: deterministic work, bit-identical on any machine
         prm.max_deterministic_time = max(1e-3, work)
     prm.num_workers = max(1, int(options.workers))
+    if work is not None and seconds is None and prm.num_workers > 1:
+        prm.interleave_search = True  # CP-SAT's deterministic parallel mode (SPEC 13)
+    if budget.clock.stop.first_feasible:
+        prm.stop_after_first_solution = True
     prm.random_seed = int(options.seed)
     prm.relative_gap_limit = 0.0
     prm.absolute_gap_limit = 0.5  # integer objective: a gap below 1 is a proof
@@ -868,7 +872,10 @@ def _run(
     outcome = _outcome(model, solver, status)
     if not outcome.optimal and not outcome.infeasible:
         limit = solver.parameters.max_deterministic_time
-        outcome.stopped_by = StopReason.WORK if dtime >= 0.999 * limit else StopReason.TIME
+        if budget.clock.stop.first_feasible and outcome.plan is not None:
+            outcome.stopped_by = StopReason.FIRST_FEASIBLE
+        else:
+            outcome.stopped_by = StopReason.WORK if dtime >= 0.999 * limit else StopReason.TIME
     return outcome, stats
 
 

@@ -758,6 +758,8 @@ def _run_highs(milp: MilpModel, options: SolveOptions, budget: Budget) -> Outcom
         limits["time_limit"] = budget.for_solver()
     if budget.work is not None:  # SPEC 13: deterministic work = branch-and-bound nodes
         limits["mip_max_nodes"] = max(1, int(budget.work))
+    if budget.clock.stop.first_feasible:
+        limits["mip_max_improving_sols"] = 1
     for key, value in {
         **limits,
         "mip_rel_gap": 0.0,
@@ -785,7 +787,13 @@ def _run_highs(milp: MilpModel, options: SolveOptions, budget: Budget) -> Outcom
         plan = milp.route_plan(np.array(h.getSolution().col_value))
     proven = status == highspy.HighsModelStatus.kOptimal
     budget.clock.spend(int(info.mip_node_count))
-    stopped = StopReason.TIME if status == highspy.HighsModelStatus.kTimeLimit else StopReason.WORK
+    stopped = StopReason.WORK
+    if status == highspy.HighsModelStatus.kTimeLimit:
+        stopped = StopReason.TIME
+    elif budget.clock.stop.first_feasible and plan is not None:
+        nodes, work = int(info.mip_node_count), budget.clock.stop.work
+        if work is None or nodes < work:
+            stopped = StopReason.FIRST_FEASIBLE
     return Outcome(plan, _ceil(info.mip_dual_bound), proven, termination=name, stopped_by=stopped)
 
 

@@ -311,7 +311,7 @@ def _budget_lines(meta: dict[str, str]) -> list[str]:
     if not meta.get("budgets"):
         return []
     budgets = json.loads(meta["budgets"])
-    return ["- budgets: " + "; ".join(f"{k}: {v}" for k, v in budgets.items())]
+    return ["- budgets (SPEC 13):", *(f"    - {k}: {v}" for k, v in budgets.items())]
 
 
 def write_report(

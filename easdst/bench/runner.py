@@ -393,26 +393,38 @@ def _meta(config: BenchConfig, command: str) -> dict[str, str]:
     }
 
 
+def _own_rule(alg: Any) -> str:
+    """A heuristic's own stopping rule, as configured (the study's protocol)."""
+    if alg.solver == "greedy":
+        return "one pass"
+    if alg.solver in ("apso", "pso", "ga"):
+        p = alg.params
+        return f"iterations {p.get('iterations', 100)}, stall {p.get('stall', 15)}"
+    return ""
+
+
 def budget_labels(config: BenchConfig) -> dict[str, str]:
-    """Each reference step's and algorithm's budget as reports print it (SPEC 13): ``work N
-    (deterministic)`` or ``wall T s (timing: depends on the machine)``; the heuristics' own
-    stopping rule (iterations, stall) is deterministic too."""
-    from easdst.stop import Stop
+    """Each reference step's and algorithm's budget as reports print it (SPEC 13): a work
+    budget (deterministic), a heuristic's own rule (iterations, stall: deterministic while no
+    wall cap binds), and any wall limit (which makes a number depend on the machine)."""
 
     def label(time_limit: float | None, work: float | None, own: str = "") -> str:
-        rule = Stop.make(time_limit=time_limit, work=work)
-        if rule.time_limit is None:
-            text = rule.label() if rule.work is not None else (own or "no limit")
-            return f"{text} (deterministic)"
-        return f"{rule.label()} (wall: depends on the machine's speed and load)"
+        parts = [own] if own else []
+        if work is not None:
+            parts.append(f"work {work:g}")
+        if time_limit is not None:
+            parts.append(f"wall {time_limit:g} s")
+        if not parts:
+            return "no limit"
+        kind = "deterministic" if time_limit is None else "wall-bound where the wall binds"
+        return f"{', '.join(parts)} ({kind})"
 
     out = {f"reference {s.key}": label(s.time_limit, s.work) for s in config.reference.steps()}
     if config.reference.bounds:
         ref = config.reference
         out["reference bounds"] = label(ref.bounds_time_limit, ref.bounds_work)
     for alg in config.algorithms:
-        own = "its own stopping rule" if alg.solver in ("apso", "pso", "ga") else ""
-        out[alg.key.rstrip("|")] = label(alg.time_limit, alg.work, own)
+        out[alg.key.rstrip("|")] = label(alg.time_limit, alg.work, _own_rule(alg))
     return out
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import typer
 
@@ -45,3 +46,21 @@ def choice(*allowed: str) -> Callable[[str | None], str | None]:
         return value
 
     return check
+
+
+def time_limit_option(help: str) -> Any:
+    """``--time-limit``: wall seconds, finite, positive, at most a week (SPEC 13)."""
+    from easdst.stop import MAX_TIME_LIMIT
+
+    return typer.Option(
+        None, "--time-limit", help=help, callback=finite(low=0, open_low=True, high=MAX_TIME_LIMIT)
+    )
+
+
+def work_option(help: str) -> Any:
+    """``--work``: a deterministic work budget, finite, positive (SPEC 13)."""
+    from easdst.stop import MAX_WORK
+
+    return typer.Option(
+        None, "--work", help=help, callback=finite(low=0, open_low=True, high=MAX_WORK)
+    )

@@ -16,7 +16,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from easdst.cli._values import finite
+from easdst.cli._values import finite, time_limit_option, work_option
 from easdst.cli.schedule import _print, _seconds, _variant
 
 
@@ -25,17 +25,11 @@ def bound_cmd(
     sequence: str = typer.Option("fixed", "--sequence", help="fixed or free"),
     charging: str = typer.Option("full", "--charging", help="full or partial"),
     energy: str = typer.Option("aware", "--energy", help="aware (EA) or unaware (EU)"),
-    time_limit: float | None = typer.Option(
-        None,
-        "--time-limit",
-        help="wall seconds for the optional rungs (none: all of them)",
-        callback=finite(low=0, open_low=True, high=7 * 24 * 3600.0),
+    time_limit: float | None = time_limit_option(
+        "wall seconds for the optional rungs (none: all of them)"
     ),
-    work: float | None = typer.Option(
-        None,
-        "--work",
-        help="deterministic budget of the LP rungs (the same bounds on any machine; SPEC 13)",
-        callback=finite(low=0, open_low=True, high=1e12),
+    work: float | None = work_option(
+        "deterministic budget of the LP rungs (the same bounds on any machine; SPEC 13)"
     ),
     solution: Path | None = typer.Option(
         None, "--solution", help="Result JSON whose schedule's gap to report (default: greedy)"

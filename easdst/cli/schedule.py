@@ -22,7 +22,7 @@ from rich.markup import escape
 from rich.table import Table
 from typer.core import TyperCommand
 
-from easdst.cli._values import SEED_MAX, choice, finite
+from easdst.cli._values import SEED_MAX, choice, time_limit_option, work_option
 from easdst.errors import EasdstError
 
 _err = Console(stderr=True)
@@ -139,18 +139,12 @@ def solve_cmd(
         help="aware (EA) or unaware (EU)",
         callback=choice("aware", "unaware"),
     ),
-    time_limit: float | None = typer.Option(
-        None,
-        "--time-limit",
-        help="wall seconds from the start of the solve, warm start included (at most a week)",
-        callback=finite(low=0, open_low=True, high=7 * 24 * 3600.0),
+    time_limit: float | None = time_limit_option(
+        "wall seconds from the start of the solve, warm start included (at most a week)"
     ),
-    work: float | None = typer.Option(
-        None,
-        "--work",
-        help="deterministic work budget, bit-identical on any machine: decodes (heuristics), "
-        "CP-SAT deterministic seconds (cpsat, lbbd), B&B nodes (milp)",
-        callback=finite(low=0, open_low=True, high=1e12),
+    work: float | None = work_option(
+        "deterministic work budget, bit-identical on any machine: decodes (heuristics), "
+        "CP-SAT deterministic seconds (cpsat, lbbd), B&B nodes (milp)"
     ),
     seed: int = typer.Option(0, "--seed", help="random seed", min=0, max=SEED_MAX),
     workers: int = typer.Option(1, "--workers", help="threads for exact solvers", min=1, max=256),

@@ -143,3 +143,20 @@ def test_work_budget_variants_respect_the_energy_unaware_variant_too(m15):
     a = solve(m15, "ig", Variant(energy="unaware"), work=10_000, seed=1)
     b = solve(m15, "ig", Variant(energy="unaware"), work=10_000, seed=1)
     assert _same(a, b)
+
+
+def test_a_part_of_the_rule_a_solver_cannot_honour_is_refused_in_one_line(m15):
+    from easdst.errors import SolverError
+
+    with pytest.raises(SolverError, match="cpsat cannot stop on no_improvement") as err:
+        solve(m15, "cpsat", stop=Stop(no_improvement=5))
+    assert "\n" not in err.value.one_line()
+
+
+@pytest.mark.parametrize("solver", ["cpsat", "milp", "ig", "apso", "lbbd", "brute"])
+def test_first_feasible_stops_at_a_schedule(m15, solver):
+    small = m15 if solver != "brute" else compile_instance(generate("random", robots=2, tasks=6))
+    res = solve(small, solver, stop=Stop(first_feasible=True, time_limit=30.0))
+    assert res.schedule is not None and res.verified
+    # or it proved optimality first, or (brute force) enumerated all 64 particles in one chunk
+    assert res.stop_reason in (StopReason.FIRST_FEASIBLE, StopReason.PROOF, StopReason.COMPLETE)

@@ -185,10 +185,11 @@ def test_time_limit_is_wall_time_of_the_whole_solve(solver: str) -> None:
     compiled = synthetic(seed=5, robots=6, tasks=40, capacity=1, battery=0.2)
     t0 = time.perf_counter()
     res = solve(compiled, solver, Variant("free", "partial"), time_limit=1.0)
-    # generous for a loaded machine; before, the MILP spent its whole limit in HiGHS after
-    # building the model (Scenario B: 71 s for --time-limit 20)
-    assert time.perf_counter() - t0 < 2.0  # the registry's verify included
-    assert res.runtime_s <= 1.25
+    # the contract (issue 32): a limit of T ends within 1.25 T + 1 s, also on a loaded machine
+    # (CP-SAT took 1.56 s here beside two study workers); before, the MILP spent its whole
+    # limit in HiGHS after building the model (Scenario B: 71 s for --time-limit 20)
+    assert res.runtime_s <= 1.25 * 1.0 + 1.0
+    assert time.perf_counter() - t0 < 1.25 * 1.0 + 1.0 + 0.5  # the registry's verify included
     assert res.objective is not None and res.bound is not None and res.bound <= res.objective
 
 

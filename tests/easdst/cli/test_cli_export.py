@@ -6,18 +6,13 @@ import json
 
 import pytest
 
-from easdst.cli import main
+from tests.easdst.cli import run_cli
 from tests.paths import ROOT
 
 INSTANCE = ROOT / "instances" / "small" / "r2-t4-s1.json"
 
 
-def _run(argv: list[str]) -> int:
-    try:
-        main(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
+_run = run_cli
 
 
 @pytest.fixture(scope="module")

@@ -12,16 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from easdst.cli import main
 from easdst.solvers import SOLVERS
+from tests.easdst.cli import run_cli
 
-
-def _run(argv: list[str]) -> int:
-    try:
-        main(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
+_run = run_cli
 
 
 @pytest.fixture(scope="module")

@@ -6,17 +6,11 @@ import json
 
 import pytest
 
-from easdst.cli import main
 from easdst.compiled import synthetic
 from easdst.result import Result
+from tests.easdst.cli import run_cli
 
-
-def _run(argv: list[str]) -> int:
-    try:
-        main(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    return 0
+_run = run_cli
 
 
 @pytest.fixture()
@@ -135,3 +129,56 @@ def test_solve_ig_with_a_paper_charge_rule(instance_file, tmp_path):
     result = Result.load(out)
     assert result.status == "feasible" and result.verified
     assert result.stats["charge_rule"] == "paper"
+
+
+def _subprocess_solve(args: list[str], env: dict[str, str], cwd) -> tuple[int, str, str, float]:
+    import subprocess
+    import sys
+    import time
+
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "easdst.cli", "solve", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    return done.returncode, done.stdout, done.stderr, time.perf_counter() - t0
+
+
+@pytest.mark.slow
+def test_the_first_solve_on_an_empty_kernel_cache_compiles_before_its_clock(tmp_path):
+    """Issue 32: on an empty ``EASDST_CACHE_DIR`` the compilation (a minute on this machine)
+    happens before the clock, is reported, and the limit of 4 s is still kept."""
+    import os
+
+    from easdst.generate import generate
+    from easdst.instance import save_instance
+
+    inst = tmp_path / "a.json"
+    save_instance(generate("paper-a", tasks=20, seed=1), inst)
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env |= {"EASDST_CACHE_DIR": str(tmp_path / "cache"), "NUMBA_NUM_THREADS": "1"}
+    out = tmp_path / "r.json"
+    argv = [str(inst), "--solver", "ig", "--time-limit", "4", "-o", str(out)]
+    rc, _, err, _ = _subprocess_solve(argv, env, tmp_path)
+    assert rc == 0, err
+    assert "kernels in" in err and "not counted in its time" in err
+    result = Result.load(out)
+    assert result.verified and result.runtime_s <= 1.25 * 4 + 1
+
+
+def test_a_limit_of_a_trillion_seconds_is_refused_in_one_line(instance_file, capsys):
+    rc = _run(["solve", str(instance_file), "--solver", "ig", "--time-limit", "1e12"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--time-limit" in err[0]
+
+
+def test_a_work_budget_from_the_command_line_reaches_the_solver(instance_file, tmp_path):
+    out = tmp_path / "w.json"
+    rc = _run(["solve", str(instance_file), "--solver", "ig", "--work", "3000", "-o", str(out)])
+    result = Result.load(out)
+    assert rc == 0 and result.stop_reason == "work"
+    assert result.evaluations is not None and 3000 <= result.evaluations <= 3000 + 200
