@@ -236,7 +236,7 @@ def run_demo(
     con.print(
         "\n[bold]Bigger runs[/]:\n"
         "  easdst generate --preset paper-a --tasks 40 -o a40.json\n"
-        "  easdst solve a40.json --solver cpsat --time-limit 120 -o a40-cpsat.json\n"
+        "  easdst solve a40.json --solver cpsat --work 60 -o a40-cpsat.json   # deterministic\n"
         "  easdst solve a40.json --solver apso --population 1000 -o a40-apso.json\n"
         "  easdst bench bench/quick.toml -o quick.sqlite && easdst report quick.sqlite\n"
         "  easdst bench bench/paper-scenario-a.toml   # the full Scenario A (long)"
