@@ -63,9 +63,6 @@ def render_text(scenario: Scenario, paths: list[list[Cell]]) -> str:
 
 def render_png(scenario: Scenario, paths: list[list[Cell]], out: Path, title: str = "") -> Path:
     """Draw the grid, lights, obstacles, goals and numbered paths to a small PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     n = scenario.size

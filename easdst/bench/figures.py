@@ -11,14 +11,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from easdst.bench.metrics import size_axis  # noqa: E402
+from easdst.bench.metrics import size_axis
 
 _AXIS_LABEL = {"n_tasks": "number of tasks M", "n_robots": "number of robots N"}
 

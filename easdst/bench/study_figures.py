@@ -23,16 +23,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from easdst.bench.metrics import size_axis  # noqa: E402
-from easdst.bench.stats import bootstrap_mean  # noqa: E402
-from easdst.bench.study_tables import per_size_table  # noqa: E402
+from easdst.bench.metrics import size_axis
+from easdst.bench.stats import bootstrap_mean
+from easdst.bench.study_tables import per_size_table
 
 _AXIS = {"n_tasks": "number of tasks M", "n_robots": "number of robots N"}
 DPI = 90

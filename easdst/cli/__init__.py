@@ -7,11 +7,16 @@ one line on stderr and exit status 2, never a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
 
 from easdst.errors import EasdstError
+
+# The command line only writes figure files: a non-interactive backend unless the user chose
+# one. The library modules choose none, so a notebook keeps its inline figures.
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 app = typer.Typer(
     name="easdst",

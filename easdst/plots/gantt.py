@@ -12,15 +12,12 @@ from __future__ import annotations
 import os
 from typing import Any
 
-import matplotlib
+import matplotlib.pyplot as plt
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from easdst.compiled import CompiledInstance  # noqa: E402
-from easdst.result import Schedule  # noqa: E402
+from easdst.compiled import CompiledInstance
+from easdst.result import Schedule
 
 CHARGE_COLOUR = "#ffffff"
 WAIT_COLOUR = "#b0b0b0"

@@ -19,9 +19,6 @@ from easdst.warehouse import PathPlanner, occupancy_grid
 
 def plot_instance(inst: Instance, output: str | os.PathLike[str], dpi: int = 120) -> Path:
     """Write a PNG of the instance; return its path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 

@@ -199,9 +199,6 @@ def write_report(rows: list[dict], out: str | Path) -> list[Path]:
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
