@@ -237,11 +237,27 @@ class IncumbentLog:
         at = time.perf_counter() - self.t0 if seconds is None else float(seconds)
         self.points.append((round(at, 4), float(objective)))
 
-    def best(self) -> float | None:
-        return self.points[-1][1] if self.points else None
+    def trace(
+        self, objective: float | None = None, default_at: float = 0.0
+    ) -> list[tuple[float, float]]:
+        """The logged points; with ``objective``, ending at it (:func:`trace_ending_at`)."""
+        if objective is None:
+            return list(self.points)
+        return trace_ending_at(self.points, objective, default_at)
 
-    def trace(self) -> list[tuple[float, float]]:
-        return list(self.points)
+
+def trace_ending_at(
+    points: list[tuple[float, float]], objective: float, default_at: float = 0.0
+) -> list[tuple[float, float]]:
+    """An incumbent trace that ends at the returned ``objective`` (SPEC 6): the points at or
+    above it, then ``(t, objective)`` unless the last one is it, at the last kept point's time
+    ``t`` (``default_at`` when none is kept). A schedule returned that no solver logged (a warm
+    start kept, a plan read back shorter than reported) is thus its last point."""
+    kept = [p for p in points if p[1] >= objective]
+    if not kept or kept[-1][1] != objective:
+        at = kept[-1][0] if kept else round(default_at, 4)
+        kept.append((at, float(objective)))
+    return kept
 
 
 @dataclass

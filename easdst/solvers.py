@@ -30,7 +30,7 @@ from easdst.compiled import CompiledInstance
 from easdst.errors import ScheduleBug, SolverError
 from easdst.options import SolveOptions
 from easdst.params import SolverParams
-from easdst.result import Result, Status, Variant
+from easdst.result import Result, Status, Variant, trace_ending_at
 from easdst.stop import Stop, StopReason
 from easdst.verify import check_result
 
@@ -271,6 +271,9 @@ def _rule(stop: Stop | None, time_limit: float | None, work: float | None) -> St
     return stop if parts is None else stop | parts
 
 
+#: The heuristics a warm start may name (``warm_start="ig"``, ``--warm-start ig``).
+WARM_SOLVERS = ("greedy", "apso", "ga", "pso", "ig")
+
 #: Share of a wall rule that a named warm start (``warm_start="ig"``) may use.
 WARM_SHARE = 0.25
 
@@ -286,11 +289,11 @@ def _named_warm_start(
     """Run the warm-start heuristic ``name`` inside the solve's rule (SPEC 13): under a wall
     part it gets :data:`WARM_SHARE` of it from the same clock; under a work-only rule its own
     deterministic default (its iteration count), so the pair stays bit-identical."""
-    if split_name(name)[0] not in _WARM_SOLVERS:
+    if split_name(name)[0] not in WARM_SOLVERS:
         raise SolverError(
             f"unknown warm start {name!r}",
             field="--warm-start",
-            fix="use " + ", ".join(_WARM_SOLVERS) + " or a Result",
+            fix="use " + ", ".join(WARM_SOLVERS) + " or a Result",
         )
     warm_up(name)
     sub = None
@@ -300,9 +303,6 @@ def _named_warm_start(
     got = get_solver(name)(compiled, options)
     check_result(got, compiled, name)
     return got
-
-
-_WARM_SOLVERS = ("greedy", "apso", "ga", "pso", "ig")
 
 
 def _never_worse(result: Result, hint: Result | None, compiled: CompiledInstance) -> Result:
@@ -331,8 +331,7 @@ def _never_worse(result: Result, hint: Result | None, compiled: CompiledInstance
     result.status = Status.OPTIMAL if bound is not None and bound >= objective else Status.FEASIBLE
     result.execution = hint.execution
     result.stats = {**(result.stats or {}), "kept_warm_start": hint.solver}
-    at = result.trace[-1][0] if result.trace else round(result.runtime_s, 4)
-    result.trace = [p for p in (result.trace or []) if p[1] > objective] + [(at, float(objective))]
+    result.trace = trace_ending_at(result.trace or [], objective, default_at=result.runtime_s)
     result.message = None
     return result
 

@@ -234,9 +234,6 @@ class Clock:
             return StopReason.TIME
         return None
 
-    def done(self) -> bool:
-        return self.reason() is not None
-
     def share(self, fraction: float = 1.0, *, cap: Stop | None = None) -> Stop:
         """A rule for a sub-step: ``fraction`` of the time and of the work left (each part that
         exists), tightened by ``cap``. A sub-step under it spends from this clock's wall time

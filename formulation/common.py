@@ -581,15 +581,10 @@ def _trace_ending_at(
     log: IncumbentLog | None, fr: Frame, objective: int
 ) -> list[tuple[float, float]]:
     """The incumbent trace: the start plan when it was known (if there is one), then the
-    solver's improving plans; its last point is ``objective`` (a solver's plan read back may
-    be shorter than the objective it reported, never longer)."""
-    points: list[tuple[float, float]] = []
+    solver's improving plans, ending at ``objective`` (:func:`easdst.result.trace_ending_at`)."""
+    merged = IncumbentLog()
     if fr.plan is not None:
-        points.append((round(fr.ready_s, 4), float(fr.horizon)))  # horizon = its makespan
+        merged.record(fr.horizon, fr.ready_s)  # horizon = its makespan
     for t, v in log.points if log is not None else []:
-        if (not points or v < points[-1][1]) and v >= objective:
-            points.append((t, v))
-    if not points or points[-1][1] != objective:
-        at = points[-1][0] if points else round(fr.ready_s, 4)
-        points.append((at, float(objective)))
-    return points
+        merged.record(v, t)
+    return merged.trace(objective, default_at=fr.ready_s)

@@ -809,7 +809,7 @@ class _IncumbentTrace(cp_model.CpSolverSolutionCallback):
         self.log.record(int(round(self.objective_value)))
 
 
-def _solver(options: SolveOptions, budget: Budget) -> cp_model.CpSolver:
+def _solver(options: SolveOptions, budget: Budget, params: CpsatModelParams) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
     prm = solver.parameters
     seconds, work = budget.for_solver(), budget.work
@@ -826,7 +826,7 @@ def _solver(options: SolveOptions, budget: Budget) -> cp_model.CpSolver:
     prm.relative_gap_limit = 0.0
     prm.absolute_gap_limit = 0.5  # integer objective: a gap below 1 is a proof
     prm.log_search_progress = bool(options.log)
-    _pass_through(prm, CpsatParams.parse("cpsat", options.params))  # last: the user's word
+    _pass_through(prm, params)  # last: the user's word
     return solver
 
 
@@ -858,7 +858,7 @@ def _run(
     if fr.plan is not None:
         model.warm_start(fr.plan)
     budget.check("building the model")
-    solver = _solver(options, budget)
+    solver = _solver(options, budget, params)
     status = solver.solve(model.model, _IncumbentTrace(log))
     dtime = solver.response_proto.deterministic_time
     budget.clock.spend(dtime)

@@ -1431,9 +1431,7 @@ def _result(
     bound = min(bound, best.makespan)
     optimal = bound >= best.makespan
     run.record(best)
-    trace = run.log.trace()
-    if not trace or trace[-1][1] != best.makespan:  # never expected: every incumbent is logged
-        trace.append((round(runtime, 4), float(best.makespan)))
+    trace = run.log.trace(best.makespan, default_at=runtime)  # every incumbent is logged
     return Result(
         "lbbd",
         variant,

@@ -754,8 +754,9 @@ def _run_highs(milp: MilpModel, options: SolveOptions, budget: Budget) -> Outcom
     h = highs_model(milp.lp)
     budget.check("passing the model to HiGHS")
     limits: dict[str, Any] = {}
-    if budget.for_solver() is not None:
-        limits["time_limit"] = budget.for_solver()
+    seconds = budget.for_solver()
+    if seconds is not None:
+        limits["time_limit"] = seconds
     if budget.work is not None:  # SPEC 13: deterministic work = branch-and-bound nodes
         limits["mip_max_nodes"] = max(1, int(budget.work))
     if budget.clock.stop.first_feasible:

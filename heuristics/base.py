@@ -152,6 +152,7 @@ class Context:
         energy_aware: bool,
         free: bool,
         partial: bool = False,
+        t0: float | None = None,
     ) -> None:
         self.compiled = compiled
         self.partial = partial
@@ -163,7 +164,7 @@ class Context:
         self.n_robots = compiled.n_robots
         self.iteration = 0
         self.evaluations = 0
-        self.t0 = time.perf_counter()
+        self.t0 = time.perf_counter() if t0 is None else t0  # the solve's clock
         self.history_time: list[float] = []
         self.log = IncumbentLog(self.t0)  # the incumbent trace: feasible improving bests
         self.best = Incumbent()
@@ -312,8 +313,8 @@ def run(
         energy_aware=variant.aware,
         free=variant.sequence == "free",
         partial=variant.charging == "partial",
+        t0=t0,
     )
-    ctx.t0 = ctx.log.t0 = t0  # one clock: the solve's
     ctx.seeds = _warm_seeds(compiled, options, params, ctx)
     search = make_search(ctx)
     reason: str | None = None

@@ -83,11 +83,11 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     rules: dict[str, Any] = {"wait_repair": p.wait_repair, "partial": variant.charging == "partial"}
     best_penalty, best_assign = np.inf, np.zeros(m, dtype=np.int64)
     done, finished, reason = 0, True, StopReason.COMPLETE
-    work = clock.stop.work
+    work, feasible_below = clock.stop.work, penalty_base(compiled)
     while done < total:
         clock.work_done = float(done)
         stopped = clock.reason() if done else None
-        if stopped is None and clock.stop.first_feasible and best_penalty < penalty_base(compiled):
+        if stopped is None and clock.stop.first_feasible and best_penalty < feasible_below:
             stopped = StopReason.FIRST_FEASIBLE
         if stopped is not None:
             finished, reason = False, stopped

@@ -169,10 +169,11 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
         **{k: getattr(p, k) for k in IgParams.model_fields},
     }
     history = History()
+    trace: list[tuple[float, float]] = []
     if compiled.n_tasks:
         state.begin(assign, order, _temperature(compiled, p), p, _seed(options.seed))
         budget = _Budget(iterations, evaluations, clock, penalty_base(compiled))
-        stats["stop_reason"] = _run(state, p, budget, stats, history)
+        stats["stop_reason"], trace = _run(state, p, budget, stats, history)
         assign, order = state.best_assign.copy(), state.best_order.copy()
     else:
         stats["stop_reason"] = "no tasks"
@@ -184,6 +185,7 @@ def solve(compiled: CompiledInstance, options: SolveOptions) -> Result:
     else:
         result = _result(compiled, options, flags, assign, order, stats, history, counts, t0)
     result.stop_reason = STOP_REASONS[stats["stop_reason"]]
+    result.trace = trace
     return result
 
 
@@ -573,8 +575,9 @@ class _Budget:
 
 def _run(
     state: Search, p: IgParams, budget: _Budget, stats: dict[str, Any], history: History
-) -> str:
-    """Chunks of iterations until the budget ends; returns why it ended. The history has one
+) -> tuple[str, list[tuple[float, float]]]:
+    """Chunks of iterations until the budget ends; returns why it ended and the incumbent trace
+    (feasible improving bests). The history has one
     point per chunk (best and current penalty, seconds; ``stats["history_evaluations"]``:
     decoder calls). Chunks grow while they are fast; with a ``no_improvement`` rule they have
     a fixed size (so where the rule binds does not depend on the machine)."""
@@ -624,8 +627,7 @@ def _run(
         history.time_s.append(round(time.perf_counter() - clock.t0, 4))
         stats["history_evaluations"].append(int(state.count[1]))
     stats["positions_decoded"] = int(state.count[2])
-    stats["trace"] = log.trace()
-    return reason
+    return reason, log.trace()
 
 
 def _result(
@@ -665,7 +667,6 @@ def _result(
     if decoded.feasible:
         keys = priority if free else None
         execution = plan_execution(compiled, assign, keys, decoded.makespan, energy_aware=aware)
-    trace = stats.pop("trace")
     result = to_result(
         compiled,
         decoded,
@@ -676,7 +677,6 @@ def _result(
         stats=stats,
         execution=execution,
         history=history,
-        trace=trace,
         iterations=counts[0],
         evaluations=counts[1],
     )
@@ -715,7 +715,6 @@ def _dp_result(
         stats=stats,
         instance=compiled.name,
         history=history,
-        trace=stats.pop("trace"),
         execution=Execution(planned_makespan=int(makespan), executed_makespan=int(makespan)),
         iterations=counts[0],
         evaluations=counts[1],

@@ -17,10 +17,9 @@ Executors (:mod:`.executor`): in-process for ``--workers 1``; otherwise a Dask
 ``LocalCluster`` of single-threaded worker processes, or an existing cluster by
 ``--scheduler ADDRESS``. Seeds come from the run keys (:func:`.config.run_seed`), so the numbers
 do not depend on the executor or the number of workers, unless a wall-clock time limit binds.
-Every solver call goes through :func:`easdst.solvers.solve`, which verifies the schedule.
-Before its first reference or run, each worker process compiles the heuristics' Numba kernels
-(:func:`heuristics.warmup.warm_up`, once, outside every run's clock), so a wall-clock budget
-is search time, not compilation. A stored per-iteration history longer than
+Every solver call goes through :func:`easdst.solvers.solve`, which verifies the schedule and,
+the first time a worker process uses a solver, compiles its Numba kernels before its clock starts
+(:func:`easdst.solvers.warm_up`), so a wall-clock budget is search time, not compilation. A stored per-iteration history longer than
 ``HISTORY_POINTS`` is thinned (:func:`thin_history`).
 """
 
@@ -129,34 +128,6 @@ def _single_threaded() -> None:
     numba.set_num_threads(1)
 
 
-_WARMED: set[str] = set()
-
-
-def _warm_up_once() -> None:
-    """Compile the heuristics' Numba kernels once per worker process, before any clock starts
-    (:mod:`heuristics.warmup`: otherwise the first timed run of a worker pays the compilation
-    inside its budget)."""
-    if "heuristics" in _WARMED:
-        return
-    from heuristics.warmup import warm_up
-
-    warm_up()
-    _WARMED.add("heuristics")
-
-
-def _warm_up_exact_once() -> None:
-    """Compile the decomposition's Numba kernels (per-robot DP, subset tables, early rush) once
-    per worker process, before the first reference's clock starts: the warm-up instance of
-    :mod:`heuristics.warmup` through ``lbbd`` (about 2 s when Numba's disk cache is warm)."""
-    if "lbbd" in _WARMED:
-        return
-    from easdst.solvers import solve
-    from heuristics.warmup import tiny_instance
-
-    solve(tiny_instance(), "lbbd", Variant(), time_limit=5.0)
-    _WARMED.add("lbbd")
-
-
 def reference_task(
     compiled: CompiledInstance, instance: str, variant: Variant, policy: Any
 ) -> tuple[ReferenceRow, list[SourceRow]]:
@@ -166,9 +137,6 @@ def reference_task(
     from easdst.solvers import ScheduleBug
 
     _single_threaded()
-    _warm_up_once()
-    if any(step.solver == "lbbd" for step in policy.steps()):
-        _warm_up_exact_once()
     try:
         return compute_reference(compiled, instance, variant, policy)
     except (ScheduleBug, BelowOptimumBug):
@@ -192,7 +160,6 @@ def run_task(compiled: CompiledInstance, spec: RunSpec, config_hash: str) -> Run
     from easdst.solvers import ScheduleBug, solve
 
     _single_threaded()
-    _warm_up_once()
     alg = spec.algorithm
     try:
         result = solve(

@@ -35,7 +35,6 @@ def _print(table: Table) -> None:
     console.print(table)
 
 
-_WARM_SOLVERS = ("greedy", "apso", "ga", "pso", "ig")
 #: More trials than this run for hours (a trial replays every event of the plan).
 MAX_TRIALS = 100_000
 
@@ -52,15 +51,16 @@ def _warm_start(name: str | None, compiled: Any) -> Any:
     if name is None:
         return None
     from easdst.result import Result
+    from easdst.solvers import WARM_SOLVERS
 
-    if name.lower() in _WARM_SOLVERS:
+    if name.lower() in WARM_SOLVERS:
         return name.lower()
     path = Path(name)
     if not path.exists():
         raise EasdstError(
             f"no solver or file {name!r}",
             field="--warm-start",
-            fix="use greedy, apso, ga, pso, ig or a solution file from `easdst solve -o`",
+            fix="use " + ", ".join(WARM_SOLVERS) + " or a solution file from `easdst solve -o`",
         )
     from easdst.verify import check_same_instance
 

@@ -170,11 +170,12 @@ def test_a_chain_solver_that_raises_is_stored_as_an_error_source_and_the_chain_g
     monkeypatch,
 ):
     import easdst.bench.reference as reference
-    from easdst.bench.runner import _warm_up_exact_once, build_instance
+    from easdst.bench.runner import build_instance
+    from easdst.solvers import warm_up
 
-    # as the benchmark's workers do: lbbd's kernels compiled before its 20 s clock starts (on
-    # a cold Numba cache their compilation ate the budget and lbbd stopped short of the proof)
-    _warm_up_exact_once()
+    # as every solve does: lbbd's kernels compiled before its clock starts (on a cold Numba
+    # cache their compilation ate the budget and lbbd stopped short of the proof)
+    warm_up("lbbd")
     config = load_config(DATA / "bench-chain.toml")
     real = reference._chain_solve
 
